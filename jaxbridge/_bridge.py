@@ -66,6 +66,11 @@ class AbstractModalBridge(eqx.Module):
         x = jnp.asarray(x, float)
         return jax.jvp(lambda x_: self.mode_shapes(x_, y), (x,), (jnp.ones_like(x),))
 
+    def track(self, y: Float[Array, ""]) -> "AbstractTrack":
+        """The mode shapes along the line at `y` where a wheel runs (a bridge that can evaluate
+        along a line faster than point by point overrides this)."""
+        return PointTrack(self, jnp.asarray(y, float))
+
     def deflection(self, q: Float[Array, "... modes"], x, y=0.0) -> Float[Array, "..."]:
         """Deflection [m, down] at (x, y) for modal coordinates `q` (any leading shape)."""
         phi = self.mode_shapes(jnp.asarray(x, float), jnp.asarray(y, float))
@@ -168,3 +173,33 @@ class ModeSelection(AbstractModalBridge):
 
     def mode_shapes(self, x, y):
         return self.base.mode_shapes(x, y)[jnp.asarray(self.modes)]
+
+    def track(self, y):
+        return self.base.track(y).select(self.modes)
+
+
+class AbstractTrack(eqx.Module):
+    """The mode shapes along one line y = const of a bridge: a wheel at constant lateral
+    position sees only these, so they can be prepared once per passage."""
+
+    @abc.abstractmethod
+    def shapes_and_slopes(self, x: Float[Array, ""]) -> tuple[Float[Array, " modes"],
+                                                              Float[Array, " modes"]]:
+        """Mode shapes and their x-slopes [1/m] at x on the line (zero off the span)."""
+
+    @abc.abstractmethod
+    def select(self, modes: tuple[int, ...]) -> "AbstractTrack":
+        """The same line for some of the modes."""
+
+
+class PointTrack(AbstractTrack):
+    """A line evaluated point by point through the bridge's own `mode_shapes_and_slopes`."""
+
+    bridge: AbstractModalBridge
+    y: Float[Array, ""]
+
+    def shapes_and_slopes(self, x):
+        return self.bridge.mode_shapes_and_slopes(x, self.y)
+
+    def select(self, modes):
+        return PointTrack(ModeSelection(self.bridge, tuple(modes)), self.y)

@@ -55,7 +55,7 @@ import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
 from . import _checks
-from ._bridge import AbstractModalBridge
+from ._bridge import AbstractModalBridge, AbstractTrack
 
 # Four-point Gauss-Legendre on [0, 1]: exact for the degree-6 products of cubics.
 _GAUSS_POINTS, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
@@ -78,9 +78,9 @@ def _hermite(s, h, xp=np):
     )
 
 
-def _hermite_d1(s, h):
-    """First x-derivatives of `_hermite` (NumPy)."""
-    return np.stack(
+def _hermite_d1(s, h, xp=np):
+    """First x-derivatives of `_hermite`."""
+    return xp.stack(
         [
             (6.0 * s * s - 6.0 * s) / h,
             1.0 - 4.0 * s + 3.0 * s * s,
@@ -392,6 +392,18 @@ class AbstractPlateDeck(AbstractModalBridge):
         phi = jnp.einsum("a,b,abk->k", nx_, ny_, block)
         return jnp.where(on_deck, phi, 0.0)
 
+    def track(self, y) -> "HermiteTrack":
+        """Along a line y = const the bicubic elements reduce to cubic Hermite elements in x,
+        whose nodal values and slopes are the y-interpolated nodal modes: exact, and about 4x
+        cheaper to evaluate than the 4 x 4 element blocks."""
+        y = jnp.asarray(y, float)
+        half = 0.5 * self.width
+        on_deck = (y >= -half) & (y <= half)
+        j, sy, hy = _locate(self.y_nodes, jnp.where(on_deck, y, 0.0))
+        block = jax.lax.dynamic_slice_in_dim(self.nodal_modes, 2 * j, 4, axis=1)
+        rows = jnp.einsum("b,abk->ak", _hermite(sy, hy, jnp), block)
+        return HermiteTrack(x_nodes=self.x_nodes, rows=rows, span=self.span, on_deck=on_deck)
+
     def mode_index(self, half_waves: int, nodal_lines: int) -> int:
         """Index of the lowest kept mode with `half_waves` longitudinal half-waves and
         `nodal_lines` sign changes across the width (1st bending: (1, 0); 1st torsion: (1, 1);
@@ -409,6 +421,27 @@ class AbstractPlateDeck(AbstractModalBridge):
                 f"changes among the {self.n_modes} kept modes; increase n_modes"
             )
         return int(match[0])
+
+
+class HermiteTrack(AbstractTrack):
+    """A plate deck's modes along one line y = const: cubic Hermite elements in x."""
+
+    x_nodes: Float[Array, " x_nodes"]
+    rows: Float[Array, "x_dofs modes"]  # [2i] w, [2i+1] w_x at x-node i on the line
+    span: Float[Array, ""]
+    on_deck: Bool[Array, ""]
+
+    def shapes_and_slopes(self, x):
+        x = jnp.asarray(x, float)
+        on = self.on_deck & (x >= 0) & (x <= self.span)
+        i, s, h = _locate(self.x_nodes, jnp.where(on, x, 0.5 * self.span))
+        block = jax.lax.dynamic_slice_in_dim(self.rows, 2 * i, 4, axis=0)
+        phi = _hermite(s, h, jnp) @ block
+        slope = _hermite_d1(s, h, jnp) @ block
+        return jnp.where(on, phi, 0.0), jnp.where(on, slope, 0.0)
+
+    def select(self, modes):
+        return eqx.tree_at(lambda t: t.rows, self, self.rows[:, jnp.asarray(modes)])
 
 
 def _locate(nodes, t):

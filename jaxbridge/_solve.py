@@ -15,11 +15,12 @@ from ._bridge import AbstractModalBridge, ModeSelection
 from ._contact import Contact
 from ._fleet import Fleet
 from ._result import Result
+from ._rk4 import interval_bound, solve_rk4
 from ._road import AbstractRoad, SmoothRoad
 from ._system import CoupledSystem
 from ._tmd import TMDSet
 
-SOLVERS = ("tsit5", "rk4")
+SOLVERS = ("tsit5", "rk4", "rk4-diffrax")
 ADJOINTS = ("checkpoint", "forward")
 
 
@@ -44,21 +45,28 @@ class SolverSettings(eqx.Module):
     """How a passage is integrated (all static: changing one recompiles).
 
     **Arguments:**
-    - `solver`: "tsit5" (adaptive, the default for single passages) or "rk4" (fixed step; the
-      safe default for gradients, whose finite-difference checks are exact to ~1e-7).
+    - `solver`: "tsit5" (diffrax, adaptive, the default for single passages), "rk4" (fixed
+      step, jaxbridge's own loop over the known motion evaluated ahead: the default for sweeps
+      and gradients, fastest and with finite-difference checks exact to ~1e-7) or
+      "rk4-diffrax" (the same steps through diffrax, kept as a cross-check).
     - `n_save`: number of equally spaced saved times over [0, t_end].
-    - `n_steps`: RK4 steps over [0, t_end] (None: from `steps_per_period`).
+    - `n_steps`: RK4 steps over [0, t_end] (None: from `steps_per_period`). "rk4" rounds it
+      up to a multiple of `n_save - 1`, so that every saved time is a step.
     - `steps_per_period`: RK4 steps per period of the highest mode (default 20), used when
       `n_steps` is None; needs concrete (untraced) t_end.
     - `rtol`, `atol`: Tsit5 tolerances (atol in metres of modal coordinate).
     - `max_steps`: Tsit5 step budget.
-    - `adjoint`: "checkpoint" (reverse mode, diffrax's RecursiveCheckpointAdjoint) or "forward"
-      (forward mode, cheaper for a few parameters).
+    - `adjoint`: "checkpoint" (reverse mode: diffrax's RecursiveCheckpointAdjoint, or for "rk4"
+      a checkpoint at every saved time) or "forward" (forward mode only, cheaper for a few
+      parameters; "rk4" then takes exactly its step count even when it is traced).
     - `dynamic_modes`: integrate only the lowest this many modes dynamically; the bridge's
       remaining modes respond quasi-statically to the contact and TMD forces at each saved time
       (a residual-flexibility correction of the deflection). The explicit step is then set by
       the highest *dynamic* mode. None: every mode is dynamic. Velocities and accelerations
       come from the dynamic modes only.
+    - `dynamic_cutoff`: [Hz] the same by frequency: the modes up to this frequency are dynamic
+      (at least one; with `dynamic_modes` too, the fewer). The bridge's modes must be in
+      ascending order of frequency (every jaxbridge bridge's are).
     """
 
     solver: str = eqx.field(static=True)
@@ -70,10 +78,11 @@ class SolverSettings(eqx.Module):
     max_steps: int = eqx.field(static=True)
     adjoint: str = eqx.field(static=True)
     dynamic_modes: int | None = eqx.field(static=True)
+    dynamic_cutoff: float | None = eqx.field(static=True)
 
     def __init__(self, solver="tsit5", n_save=1001, n_steps=None, steps_per_period=20.0,
                  rtol=1e-7, atol=1e-10, max_steps=200_000, adjoint="checkpoint",
-                 dynamic_modes=None):
+                 dynamic_modes=None, dynamic_cutoff=None):
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         if adjoint not in ADJOINTS:
@@ -93,17 +102,45 @@ class SolverSettings(eqx.Module):
             raise ValueError(f"dynamic_modes must be a whole number >= 1 or None, got "
                              f"{dynamic_modes!r}")
         self.dynamic_modes = dynamic_modes
+        if dynamic_cutoff is not None and not (isinstance(dynamic_cutoff, int | float)
+                                               and math.isfinite(dynamic_cutoff)
+                                               and dynamic_cutoff > 0):
+            raise ValueError(f"dynamic_cutoff must be a frequency > 0 [Hz] or None, got "
+                             f"{dynamic_cutoff!r}")
+        self.dynamic_cutoff = None if dynamic_cutoff is None else float(dynamic_cutoff)
+
+    @property
+    def fixed_step(self) -> bool:
+        return self.solver != "tsit5"
+
+    def for_bridge(self, bridge: AbstractModalBridge) -> "SolverSettings":
+        """These settings with `dynamic_cutoff` turned into a `dynamic_modes` count for
+        `bridge` (needs its frequencies as concrete values, i.e. outside `jit`)."""
+        if self.dynamic_cutoff is None:
+            return self
+        freqs = bridge.frequencies
+        if not _checks.is_concrete(freqs):
+            raise ValueError("dynamic_cutoff needs the bridge's frequencies outside jit: call "
+                             "settings.for_bridge(bridge) before tracing, or give "
+                             "dynamic_modes")
+        n = max(1, int(np.sum(np.asarray(freqs) <= self.dynamic_cutoff)))
+        if self.dynamic_modes is not None:
+            n = min(n, self.dynamic_modes)
+        return dataclasses.replace(self, dynamic_modes=n, dynamic_cutoff=None)
+
+    def highest_dynamic_frequency(self, bridge: AbstractModalBridge) -> float:
+        """[Hz] the highest frequency integrated dynamically, which sets the RK4 step."""
+        freqs = np.asarray(bridge.frequencies)
+        n = self.for_bridge(bridge).dynamic_modes
+        return float(np.max(freqs if n is None else freqs[:n]))
 
     def rk4_steps(self, bridge: AbstractModalBridge, t_end) -> int:
         if self.n_steps is not None:
             return self.n_steps
         if not _checks.is_concrete(t_end):
             raise ValueError("with a traced t_end, give SolverSettings(n_steps=...) for rk4")
-        freqs = np.asarray(bridge.frequencies)
-        if self.dynamic_modes is not None:
-            freqs = freqs[: self.dynamic_modes]
-        f_max = float(np.max(freqs))
-        n = math.ceil(float(t_end) * f_max * self.steps_per_period)
+        n = math.ceil(float(t_end) * self.highest_dynamic_frequency(bridge)
+                      * self.steps_per_period)
         # A multiple of the save intervals puts every saved time on a step.
         intervals = self.n_save - 1
         return max(intervals, math.ceil(n / intervals) * intervals)
@@ -124,28 +161,69 @@ def step_budget(n_steps: int) -> int:
 
 
 def solve_system(system: CoupledSystem, t_end, settings: SolverSettings, n_steps=None,
-                 throw: bool = True) -> Result:
+                 throw: bool = True, max_n_steps: int | None = None) -> Result:
     """Solves one passage of a built `CoupledSystem` over [0, t_end].
 
     Jit-compiled once per static configuration (settings, capacities, bridge type);
-    differentiable; vmappable over systems with equal shapes. `n_steps` (RK4 only) is a traced
-    step count: runs with different counts below the same power of two share one compilation.
+    differentiable; vmappable over systems with equal shapes. `n_steps` (fixed-step solvers
+    only) may be a traced step count: runs with different counts below one bound share a
+    compilation. The bound comes from a concrete `n_steps`, else from `max_n_steps`, else from
+    `settings.max_steps`.
     """
-    if settings.solver == "rk4":
+    settings = settings.for_bridge(system.bridge)
+    bound = 0
+    if settings.fixed_step:
         if n_steps is None:
             n_steps = settings.rk4_steps(system.bridge, t_end)
-        budget = step_budget(int(n_steps)) if _checks.is_concrete(n_steps) else (
-            step_budget(settings.max_steps))
-        n_steps = jnp.asarray(n_steps, float)
+        if _checks.is_concrete(n_steps):
+            most = int(np.max(np.asarray(n_steps)))
+        else:
+            most = settings.max_steps if max_n_steps is None else int(max_n_steps)
+        intervals = settings.n_save - 1
+        if settings.solver == "rk4":
+            bound = interval_bound(math.ceil(most / intervals))
+            n_steps = jnp.ceil(jnp.asarray(n_steps, float) / intervals)  # steps per interval
+        else:
+            bound = step_budget(most)
+            n_steps = jnp.asarray(n_steps, float)
         # The count travels as a traced value; keep it out of the static settings.
         settings = dataclasses.replace(settings, n_steps=None)
+    return _solve_jit(system, t_end, settings, n_steps, bound, throw)
+
+
+def _integrate(system, y0, ts, settings, n_steps, bound, throw):
+    """(states at ts, accepted steps, success) by the chosen solver."""
+    t_end = ts[-1]
+    if settings.solver == "rk4":
+        ys = solve_rk4(system, y0, t_end, settings.n_save, n_steps, bound,
+                       reverse=settings.adjoint == "checkpoint")
+        success = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree.leaves(ys)]))
+        if throw:
+            ys = eqx.error_if(ys, ~success, "the RK4 solution is not finite: the step is too "
+                              "long for the highest dynamic mode (raise steps_per_period or "
+                              "n_steps, or lower dynamic_modes)")
+        return ys, (n_steps * (settings.n_save - 1)).astype(int), success
+    adjoint = dfx.ForwardMode() if settings.adjoint == "forward" else (
+        dfx.RecursiveCheckpointAdjoint())
+    if settings.solver == "rk4-diffrax":
+        solver, controller = RK4(), dfx.ConstantStepSize()
+        dt0, max_steps = t_end / n_steps, bound
     else:
-        budget = settings.max_steps
-    return _solve_jit(system, t_end, settings, n_steps, budget, throw)
+        solver = dfx.Tsit5()
+        controller = dfx.ClipStepSizeController(
+            dfx.PIDController(rtol=settings.rtol, atol=settings.atol),
+            jump_ts=system.jump_times(),
+        )
+        dt0, max_steps = None, settings.max_steps
+    sol = dfx.diffeqsolve(
+        dfx.ODETerm(system.vector_field), solver, 0.0, t_end, dt0, y0, saveat=dfx.SaveAt(ts=ts),
+        stepsize_controller=controller, max_steps=max_steps, adjoint=adjoint, throw=throw,
+    )
+    return sol.ys, sol.stats["num_accepted_steps"], sol.result == dfx.RESULTS.successful
 
 
 @eqx.filter_jit
-def _solve_jit(system, t_end, settings, n_steps, budget, throw):
+def _solve_jit(system, t_end, settings, n_steps, bound, throw):
     _TRACES["count"] += 1
     t_end = jnp.asarray(t_end, float)
     full = system
@@ -155,45 +233,28 @@ def _solve_jit(system, t_end, settings, n_steps, budget, throw):
     if n_dynamic < n_total:
         system = eqx.tree_at(lambda s: s.bridge, system,
                              ModeSelection(system.bridge, tuple(range(n_dynamic))))
-    term = dfx.ODETerm(system.vector_field)
-    y0 = system.initial_state()
     ts = jnp.linspace(0.0, 1.0, settings.n_save) * t_end
-    adjoint = dfx.ForwardMode() if settings.adjoint == "forward" else (
-        dfx.RecursiveCheckpointAdjoint())
-    if settings.solver == "rk4":
-        solver = RK4()
-        controller = dfx.ConstantStepSize()
-        dt0 = t_end / n_steps
-        max_steps = budget
-    else:
-        solver = dfx.Tsit5()
-        controller = dfx.ClipStepSizeController(
-            dfx.PIDController(rtol=settings.rtol, atol=settings.atol),
-            jump_ts=system.jump_times(),
-        )
-        dt0 = None
-        max_steps = budget
-    sol = dfx.diffeqsolve(
-        term, solver, 0.0, t_end, dt0, y0, saveat=dfx.SaveAt(ts=ts),
-        stepsize_controller=controller, max_steps=max_steps, adjoint=adjoint, throw=throw,
-    )
-    ys = sol.ys
-    q_ddot, z_ddot, u_ddot = jax.vmap(system.accelerations)(sol.ts, ys)
-    kin = jax.vmap(system.contacts)(sol.ts, ys)
-    q_static = jax.vmap(full.static_modal_response)(sol.ts)
+    ys, num_steps, success = _integrate(system, system.initial_state(), ts, settings, n_steps,
+                                        bound, throw)
+    # The known motion at the saved times, once, for the full set of modes.
+    tracks = full.mode_tracks()
+    known = jax.vmap(lambda t: full.known_motion(t, tracks))(ts)
+    known_dynamic = known.first_modes(n_dynamic)
+    q_ddot, z_ddot, u_ddot = jax.vmap(system.accelerations)(ts, ys, known_dynamic)
+    kin = jax.vmap(system.contacts)(ts, ys, known_dynamic)
+    q_static = jax.vmap(full.static_modal_response)(ts, known)
     q, q_dot = ys.q, ys.q_dot
     if n_dynamic < n_total:
-        q_residual = jax.vmap(lambda t, y, f: full.residual_modal_response(
-            t, y, f, n_dynamic))(sol.ts, ys, kin.force)
+        q_residual = jax.vmap(lambda t, y, f, k: full.residual_modal_response(
+            t, y, f, n_dynamic, k))(ts, ys, kin.force, known)
         pad = jnp.zeros((q.shape[0], n_total - n_dynamic))
         q = jnp.concatenate([q, q_residual], axis=1)
         q_dot, q_ddot = (jnp.concatenate([a, pad], axis=1) for a in (q_dot, q_ddot))
     return Result(
-        t=sol.ts, q=q, q_dot=q_dot, q_ddot=q_ddot, q_static=q_static,
+        t=ts, q=q, q_dot=q_dot, q_ddot=q_ddot, q_static=q_static,
         z=ys.z, z_dot=ys.z_dot, z_ddot=z_ddot, u=ys.u, u_dot=ys.u_dot, u_ddot=u_ddot,
         contact_x=kin.x, contact_y=kin.y, contact_force=kin.force,
-        contact_mask=system.fleet.contact_mask, num_steps=sol.stats["num_accepted_steps"],
-        success=sol.result == dfx.RESULTS.successful,
+        contact_mask=system.fleet.contact_mask, num_steps=num_steps, success=success,
         bridge=full.bridge, tmds=system.tmds,
     )
 
@@ -269,7 +330,7 @@ def simulate(bridge, vehicles, speed=None, tmds=(), road=None, t_end=None, solve
     - `tmds`: a list of `TMD`s (or a `TMDSet`).
     - `road`: a road profile (default smooth).
     - `t_end`: end time [s] (default: until the last axle leaves the span plus `free_vibration`).
-    - `solver`: "tsit5" or "rk4" (or give `settings`).
+    - `solver`: "tsit5", "rk4" or "rk4-diffrax" (or give `settings`).
     - `contact`: the contact law (default `Contact("hard")`: wheels may lift off).
     - `solver_options`: passed to `SolverSettings` (n_save, n_steps, rtol, atol, ...).
 

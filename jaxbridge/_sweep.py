@@ -147,7 +147,8 @@ def passage_bytes(system: CoupledSystem, settings: SolverSettings, n_points: int
     d = system.fleet.mass_inverse.shape[1]
     k = system.tmds.n_tmds
     t = settings.n_save
-    per_time = 4 * m + 3 * v * d + 4 * k + 3 * v * a + 4 * n_points
+    # State and derivatives, contacts, points, and the mode shapes and slopes at the contacts.
+    per_time = 4 * m + 3 * v * d + 4 * k + 3 * v * a + 4 * n_points + 2 * v * a * m
     kept = 4 * n_points + k + v * a + 4 + (2 * t * n_points if histories else 0)
     return int(8 * (2 * (t * per_time + kept) + 64 * (2 * m + 2 * v * d + 2 * k)))
 
@@ -201,6 +202,7 @@ class _Spec:
     road_options: tuple
     has_designs: bool
     histories: bool
+    max_n_steps: int | None = None  # static bound of the fixed-step counts
 
 
 @dataclasses.dataclass(frozen=True)
@@ -308,8 +310,7 @@ def _rk4_steps(settings, bridge, t_end):
     """The per-passage RK4 step counts `SolverSettings.rk4_steps` gives, vectorised."""
     if settings.n_steps is not None:
         return np.full(t_end.shape, float(settings.n_steps))
-    f_max = float(np.max(np.asarray(bridge.frequencies)))
-    n = np.ceil(t_end * f_max * settings.steps_per_period)
+    n = np.ceil(t_end * settings.highest_dynamic_frequency(bridge) * settings.steps_per_period)
     intervals = settings.n_save - 1
     return np.maximum(intervals, np.ceil(n / intervals) * intervals)
 
@@ -381,7 +382,7 @@ def plan_sweep(template: CoupledSystem, *, speeds, settings: SolverSettings, roa
         raise ValueError("t_end = t_end_factor * crossing time + free_vibration must be > 0 "
                          "for every passage")
     params = {"speed": speed, "start": start, "t_end": t_end, "key": keys[i_sample]}
-    if settings.solver == "rk4":
+    if settings.fixed_step:
         n_steps = _rk4_steps(settings, template.bridge, t_end)
         budget = step_budget(settings.max_steps)
         if np.max(n_steps) >= budget:
@@ -405,7 +406,7 @@ def plan_sweep(template: CoupledSystem, *, speeds, settings: SolverSettings, roa
     elif chunk_size < 1 or chunk_size % n_devices:
         raise ValueError(f"chunk_size must be a positive multiple of the device count "
                          f"({n_devices}), got {chunk_size}")
-    cost = n_steps if settings.solver == "rk4" else t_end
+    cost = n_steps if settings.fixed_step else t_end
     order = np.argsort(-cost, kind="stable")
     return SweepPlan(shape=shape, coords=coords, params=params, chunk_size=int(chunk_size),
                      passage_bytes=per, n_devices=n_devices, order=order)
@@ -460,8 +461,9 @@ def _passage(template: CoupledSystem, p: dict, points, spec: _Spec) -> dict:
                       mask=p["tmd_mask"])
     system = CoupledSystem(bridge=template.bridge, fleet=fleet, tmds=tmds, road=road,
                            contact=template.contact)
-    n_steps = p["n_steps"] if spec.settings.solver == "rk4" else None
-    res = solve_system(system, p["t_end"], spec.settings, n_steps=n_steps, throw=False)
+    n_steps = p["n_steps"] if spec.settings.fixed_step else None
+    res = solve_system(system, p["t_end"], spec.settings, n_steps=n_steps, throw=False,
+                       max_n_steps=spec.max_n_steps)
     return _summarise(res, points, spec.histories)
 
 
@@ -883,6 +885,7 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
     template_tmds = tmds if tmd_designs is None else ()
     template = build_system(bridge, vehicles, first, template_tmds, road, contact,
                             max_vehicles, max_tmds)
+    settings = settings.for_bridge(template.bridge)
     mesh = device_mesh(devices)
     n_devices = mesh.devices.size
     if process_index is None:
@@ -902,9 +905,15 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
     options = dict(road_options or {})
     if road_class is not None:
         HarmonicRoad.iso8608(road_class, jax.random.key(0), **options)  # checks the options
+    if settings.solver == "rk4":
+        # A sweep is not differentiated: forward mode lets each passage take its own step count.
+        settings = dataclasses.replace(settings, adjoint="forward")
+    max_n_steps = (step_budget(int(np.max(plan.params["n_steps"]))) if settings.fixed_step
+                   else None)
     spec = _Spec(settings=settings, road_class=road_class,
                  road_options=tuple(sorted(options.items())),
-                 has_designs=tmd_designs is not None, histories=histories)
+                 has_designs=tmd_designs is not None, histories=histories,
+                 max_n_steps=max_n_steps)
     dims = _dims(histories)
 
     folder = None if directory is None else Path(directory)

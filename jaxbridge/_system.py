@@ -19,7 +19,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._bridge import AbstractModalBridge
+from ._bridge import AbstractModalBridge, AbstractTrack
 from ._contact import Contact
 from ._fleet import Fleet
 from ._road import AbstractRoad
@@ -41,6 +41,24 @@ class ContactKinematics(eqx.Module):
     force: Float[Array, "vehicles contacts"]
 
 
+class KnownMotion(eqx.Module):
+    """What the vector field needs at one instant that depends on time only, not on the
+    state: the wheels move at constant speeds, so this can be evaluated ahead on a step grid."""
+
+    x: Float[Array, "vehicles contacts"]
+    phi: Float[Array, "vehicles contacts modes"]
+    dphi_dx: Float[Array, "vehicles contacts modes"]
+    road: Float[Array, "vehicles contacts"]  # elevation r [m, up]
+    road_rate: Float[Array, "vehicles contacts"]  # dr/dt = v dr/dx [m/s]
+    tmd_phi: Float[Array, "tmds modes"]  # constant in time
+
+    def first_modes(self, n: int) -> "KnownMotion":
+        """The same for the lowest `n` modes (any leading axes)."""
+        return KnownMotion(x=self.x, phi=self.phi[..., :n], dphi_dx=self.dphi_dx[..., :n],
+                           road=self.road, road_rate=self.road_rate,
+                           tmd_phi=self.tmd_phi[..., :n])
+
+
 class CoupledSystem(eqx.Module):
     """Bridge, fleet, TMDs, road and contact law; `vector_field(t, y, args)` for diffrax."""
 
@@ -54,48 +72,67 @@ class CoupledSystem(eqx.Module):
     def tracks(self):
         return jnp.where(self.fleet.contact_lateral < 0, 1, 0)
 
-    def contacts(self, t, state: State) -> ContactKinematics:
-        fleet, bridge = self.fleet, self.bridge
+    def mode_tracks(self) -> AbstractTrack:
+        """The bridge's mode shapes along each contact's line (vehicles, contacts), prepared
+        once for `known_motion`."""
+        return _over_contacts(self.bridge.track)(self.fleet.contact_y())
+
+    def known_motion(self, t, mode_tracks: AbstractTrack | None = None) -> KnownMotion:
+        """The time-only part of the kinematics at time t (faster with `mode_tracks()`
+        given)."""
+        fleet = self.fleet
         x = fleet.contact_x(t)
-        y = fleet.contact_y()
-        speed = fleet.speed[:, None]
-        phi, dphi_dx = _over_contacts(bridge.mode_shapes_and_slopes)(x, y)
-        w = phi @ state.q
-        w_dot = phi @ state.q_dot + speed * (dphi_dx @ state.q)
+        if mode_tracks is None:
+            phi, dphi_dx = _over_contacts(self.bridge.mode_shapes_and_slopes)(
+                x, fleet.contact_y())
+        else:
+            phi, dphi_dx = _over_contacts(lambda tr, x_: tr.shapes_and_slopes(x_))(mode_tracks, x)
         tracks = self.tracks
-        r = _over_contacts(self.road.elevation)(x, tracks)
-        r_dot = _over_contacts(self.road.slope)(x, tracks) * speed
+        road = _over_contacts(self.road.elevation)(x, tracks)
+        road_rate = _over_contacts(self.road.slope)(x, tracks) * fleet.speed[:, None]
+        return KnownMotion(x=x, phi=phi, dphi_dx=dphi_dx, road=road, road_rate=road_rate,
+                           tmd_phi=self.tmd_phi())
+
+    def contacts(self, t, state: State, known: KnownMotion | None = None) -> ContactKinematics:
+        """Contact positions, mode shapes and tyre forces; `known` (from `known_motion(t)`)
+        may be given when it was evaluated ahead."""
+        fleet = self.fleet
+        known = self.known_motion(t) if known is None else known
+        speed = fleet.speed[:, None]
+        w = known.phi @ state.q
+        w_dot = known.phi @ state.q_dot + speed * (known.dphi_dx @ state.q)
         top = jnp.einsum("vad,vd->va", fleet.contact_map, state.z)
         top_dot = jnp.einsum("vad,vd->va", fleet.contact_map, state.z_dot)
-        delta = top - w + r
-        delta_dot = top_dot - w_dot + r_dot
+        delta = top - w + known.road
+        delta_dot = top_dot - w_dot + known.road_rate
         force = fleet.static_load + fleet.tyre_stiffness * delta + fleet.tyre_damping * delta_dot
         force = jnp.where(fleet.contact_mask, self.contact.limit(force), 0.0)
-        return ContactKinematics(x=x, y=y, phi=phi, force=force)
+        return ContactKinematics(x=known.x, y=fleet.contact_y(), phi=known.phi, force=force)
 
     def tmd_phi(self) -> Float[Array, "tmds modes"]:
         return jax.vmap(self.bridge.mode_shapes)(self.tmds.x, self.tmds.y)
 
-    def tmd_force(self, state: State) -> Float[Array, " tmds"]:
+    def tmd_force(self, state: State, phi=None) -> Float[Array, " tmds"]:
         """Force of each TMD on the deck [N, down] (zero for padding)."""
-        phi = self.tmd_phi()
+        phi = self.tmd_phi() if phi is None else phi
         stroke = state.u - phi @ state.q
         stroke_dot = state.u_dot - phi @ state.q_dot
         f = self.tmds.stiffness * stroke + self.tmds.damping * stroke_dot
         return jnp.where(self.tmds.mask, f, 0.0)
 
     def vector_field(self, t, state: State, args=None) -> State:
-        del args
-        q_ddot, z_ddot, u_ddot = self.accelerations(t, state)
+        """dy/dt; `args` may hold the `KnownMotion` at t, evaluated ahead."""
+        q_ddot, z_ddot, u_ddot = self.accelerations(t, state, args)
         return State(q=state.q_dot, q_dot=q_ddot, z=state.z_dot, z_dot=z_ddot, u=state.u_dot,
                      u_dot=u_ddot)
 
-    def accelerations(self, t, state: State):
+    def accelerations(self, t, state: State, known: KnownMotion | None = None):
         """(q_ddot, z_ddot, u_ddot) from the equations of motion."""
         bridge, fleet, tmds = self.bridge, self.fleet, self.tmds
-        kin = self.contacts(t, state)
-        f_tmd = self.tmd_force(state)
-        modal_force = jnp.einsum("vam,va->m", kin.phi, kin.force) + self.tmd_phi().T @ f_tmd
+        known = self.known_motion(t) if known is None else known
+        kin = self.contacts(t, state, known)
+        f_tmd = self.tmd_force(state, known.tmd_phi)
+        modal_force = jnp.einsum("vam,va->m", kin.phi, kin.force) + known.tmd_phi.T @ f_tmd
         omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
         q_ddot = modal_force / bridge.modal_masses - 2 * zeta * omega * state.q_dot - (
             omega**2 * state.q)
@@ -109,20 +146,28 @@ class CoupledSystem(eqx.Module):
         u_ddot = jnp.where(tmds.mask, -f_tmd / tmds.mass, 0.0)
         return q_ddot, z_ddot, u_ddot
 
-    def static_modal_response(self, t) -> Float[Array, " modes"]:
+    def static_modal_response(self, t, known: KnownMotion | None = None
+                              ) -> Float[Array, " modes"]:
         """Modal coordinates of static equilibrium under the static wheel loads at their
         positions at time t (no dynamics, no road)."""
-        x, y = self.fleet.contact_x(t), self.fleet.contact_y()
         load = jnp.where(self.fleet.contact_mask, self.fleet.static_load, 0.0)
-        return self.bridge.static_modal_response(x.ravel(), y.ravel(), load.ravel())
+        if known is None:
+            x, y = self.fleet.contact_x(t), self.fleet.contact_y()
+            return self.bridge.static_modal_response(x.ravel(), y.ravel(), load.ravel())
+        return jnp.einsum("vam,va->m", known.phi, load) / self.bridge.modal_stiffnesses
 
-    def residual_modal_response(self, t, state: State, contact_force, first: int):
+    def residual_modal_response(self, t, state: State, contact_force, first: int,
+                                known: KnownMotion | None = None):
         """Quasi-static coordinates of modes `first`... under the given contact forces and the
-        TMD forces of `state` (whose dynamic modes are the first `first`)."""
-        x, y = self.fleet.contact_x(t), self.fleet.contact_y()
-        phi = _over_contacts(self.bridge.mode_shapes)(x, y)[..., first:]
-        modal_force = jnp.einsum("vam,va->m", phi, contact_force)
-        phi_tmd = self.tmd_phi()
+        TMD forces of `state` (whose dynamic modes are the first `first`); `known` is this
+        (full) system's known motion at t, when evaluated ahead."""
+        if known is None:
+            x, y = self.fleet.contact_x(t), self.fleet.contact_y()
+            phi = _over_contacts(self.bridge.mode_shapes)(x, y)
+            phi_tmd = self.tmd_phi()
+        else:
+            phi, phi_tmd = known.phi, known.tmd_phi
+        modal_force = jnp.einsum("vam,va->m", phi[..., first:], contact_force)
         stroke = state.u - phi_tmd[:, :first] @ state.q
         stroke_dot = state.u_dot - phi_tmd[:, :first] @ state.q_dot
         f_tmd = jnp.where(self.tmds.mask, self.tmds.stiffness * stroke

@@ -94,17 +94,35 @@ def test_convergence_in_mode_count():
 
 def test_rk4_converges_at_fourth_order(tsit5_five_modes):
     """Fixed-step RK4 errors against the tight Tsit5 solution fall as dt^4: halving the step
-    divides the error by 16 (observed order between 3.5 and 4.5). Step counts below the same
-    power of two share one compilation."""
+    divides the error by 16 (observed order between 3.5 and 4.5), for jaxbridge's RK4 loop and
+    for diffrax's RK4 with the same steps (which agree to 1e-12 of the peak)."""
     ref = np.asarray(tsit5_five_modes.deflection(MID))
-    errors = []
+    for solver in ("rk4", "rk4-diffrax"):
+        errors, steps, histories = [], [], []
+        for n_steps in (1200, 2400):
+            res = jb.simulate(yang_yau_beam(5), [yang_yau_car()], speed=YY_SPEED,
+                              t_end=T_CROSS, solver=solver, n_save=401, n_steps=n_steps)
+            histories.append(np.asarray(res.deflection(MID)))
+            errors.append(np.abs(histories[-1] - ref).max())
+            steps.append(int(res.num_steps))
+        assert steps == [1200, 2400]
+        order = np.log(errors[0] / errors[1]) / np.log(steps[1] / steps[0])
+        assert 3.5 < order < 4.5, (solver, errors, order)
+        if solver == "rk4":
+            ours = histories
+        else:
+            for a, b in zip(ours, histories, strict=True):
+                assert np.abs(a - b).max() < 1e-12 * np.abs(b).max()
+
+
+def test_rk4_step_counts_share_a_compilation():
+    """Step counts whose save-interval counts fall in one bound (13 and 14 steps per interval:
+    bound 14) share one compilation; the count taken is the one asked for."""
     before = jb._solve.trace_count()
-    for n_steps in (1100, 2000):
+    for n_steps in (13 * 400, 14 * 400):
         res = jb.simulate(yang_yau_beam(5), [yang_yau_car()], speed=YY_SPEED, t_end=T_CROSS,
                           solver="rk4", n_save=401, n_steps=n_steps)
-        errors.append(np.abs(np.asarray(res.deflection(MID)) - ref).max())
-    order = np.log(errors[0] / errors[1]) / np.log(2000 / 1100)
-    assert 3.5 < order < 4.5, (errors, order)
+        assert int(res.num_steps) == n_steps
     assert jb._solve.trace_count() - before <= 1
 
 
