@@ -394,24 +394,27 @@ def bench_scaling(case, modes, vehicles, repeats, n_steps=2000):
     scan) and of vehicles."""
     rows_modes, rows_vehicles = [], []
     settings = rk4_settings(n_steps=n_steps)
+    diffrax_settings = jb.SolverSettings("rk4-diffrax", n_save=N_SAVE, n_steps=n_steps)
     for n_modes in modes:
         beam, vehicles_, tmds = CASES[case](n_modes)
         t_end = crossing(SPEED) + FREE
         system = jb.build_system(beam, vehicles_, SPEED, tmds)
-        diffrax_fn = eqx.filter_jit(lambda s: jb.solve_system(s, t_end, settings).q)
+        loop_fn = eqx.filter_jit(lambda s: jb.solve_system(s, t_end, settings).q)
+        diffrax_fn = eqx.filter_jit(lambda s: jb.solve_system(s, t_end, diffrax_settings).q)
         scan_fn = eqx.filter_jit(lambda s: scan_rk4(s, t_end, n_steps))
+        _, r = first_and_best(lambda: loop_fn(system), repeats)
         _, d = first_and_best(lambda: diffrax_fn(system), repeats)
         _, s = first_and_best(lambda: scan_fn(system), repeats)
-        row = {"n_modes": n_modes, "diffrax_us_per_step": d / n_steps * 1e6,
-               "scan_us_per_step": s / n_steps * 1e6}
+        row = {"n_modes": n_modes, "rk4_us_per_step": r / n_steps * 1e6,
+               "diffrax_us_per_step": d / n_steps * 1e6, "scan_us_per_step": s / n_steps * 1e6}
         rows_modes.append(row)
-        log(f"  modes {n_modes:3d}: diffrax {row['diffrax_us_per_step']:6.1f} us/step, "
-            f"scan {row['scan_us_per_step']:6.1f} us/step")
+        log(f"  modes {n_modes:3d}: rk4 {row['rk4_us_per_step']:6.1f}, diffrax "
+            f"{row['diffrax_us_per_step']:6.1f}, scan {row['scan_us_per_step']:6.1f} us/step")
     for n_vehicles in vehicles:
         if n_vehicles == 1:  # the middle row of the modes table
             row = rows_modes[len(modes) // 2]
             rows_vehicles.append({"n_vehicles": 1, "n_modes": row["n_modes"],
-                                  "diffrax_us_per_step": row["diffrax_us_per_step"]})
+                                  "rk4_us_per_step": row["rk4_us_per_step"]})
             continue
         beam, vehicles_, tmds = CASES[case](modes[len(modes) // 2], n_vehicles)
         t_end = crossing(SPEED, n_vehicles) + FREE
@@ -419,7 +422,7 @@ def bench_scaling(case, modes, vehicles, repeats, n_steps=2000):
         fn = eqx.filter_jit(lambda s, t_end=t_end: jb.solve_system(s, t_end, settings).q)
         _, d = first_and_best(lambda: fn(system), repeats)
         rows_vehicles.append({"n_vehicles": n_vehicles, "n_modes": modes[len(modes) // 2],
-                              "diffrax_us_per_step": d / n_steps * 1e6})
+                              "rk4_us_per_step": d / n_steps * 1e6})
         log(f"  vehicles {n_vehicles}: {d / n_steps * 1e6:6.1f} us/step")
     return rows_modes, rows_vehicles
 
@@ -614,16 +617,17 @@ def table(out) -> str:
         f"jaxbridge RK4 / Tsit5, SciPy RK45, NumPy RK4 | {err['jaxbridge_rk4']:.1e} / "
         f"{err['jaxbridge_tsit5']:.1e}, {err['scipy_rk45']:.1e}, {err['numpy_rk4']:.1e} |",
         "",
-        "| modes | diffrax RK4, one passage [us/step] | plain `lax.scan` RK4 [us/step] |",
-        "|---|---|---|",
+        "| modes | jaxbridge RK4 loop [us/step] | diffrax RK4 [us/step] | plain `lax.scan` RK4 "
+        "over `vector_field` [us/step] |",
+        "|---|---|---|---|",
     ]
     for r in out["scaling_modes"]:
-        lines.append(f"| {r['n_modes']} | {r['diffrax_us_per_step']:.1f} | "
-                     f"{r['scan_us_per_step']:.1f} |")
-    lines += ["", "| vehicles | diffrax RK4 [us/step] |", "|---|---|"]
+        lines.append(f"| {r['n_modes']} | {r['rk4_us_per_step']:.1f} | "
+                     f"{r['diffrax_us_per_step']:.1f} | {r['scan_us_per_step']:.1f} |")
+    lines += ["", "| vehicles | jaxbridge RK4 loop [us/step] |", "|---|---|"]
     for r in out["scaling_vehicles"]:
         lines.append(f"| {r['n_vehicles']} ({r['n_modes']} modes) | "
-                     f"{r['diffrax_us_per_step']:.1f} |")
+                     f"{r['rk4_us_per_step']:.1f} |")
     lines += ["", f"Whole run: {out['total_s']:.0f} s (load average "
               f"{out['load_average_1min_at_end']:.1f} at the end)."]
     return "\n".join(lines)

@@ -1,0 +1,513 @@
+"""The source paper's case benchmarked: bridges B2 and B5, two AASHTO HS20-44 trucks side by
+side at 20 m/s over the 0.0381 m faulting step, one TMD (1 % of the first modal mass, the
+paper's tuning) at mid-span, 20 deck modes.
+
+    python benchmarks/paper_case.py --quick   # < 4 min on 2 CPU cores
+    python benchmarks/paper_case.py           # more rows in the accuracy table, more repeats
+
+Measures, per bridge: compile time; one passage with the default fast settings (jaxbridge's
+own RK4 over the known motion, 12 steps per period of the highest dynamic mode, modes up to
+50 Hz dynamic and the rest quasi-static) and with diffrax (RK4 with the same steps, Tsit5);
+the same model in NumPy/SciPy (`solve_ivp` RK45 and a NumPy RK4 loop with the same steps); a
+256-speed sweep on one device and on two host devices; the gradient of a smooth peak with
+respect to TMD frequency and damping (reverse and forward mode) over the forward cost; and
+accuracy against cost (dynamic modes by cutoff, steps per period, solver) against a converged
+reference (Tsit5 at rtol 1e-10, every mode dynamic).
+
+Writes the key "paper_case" of `benchmarks/results.json` and the table between the
+paper-case markers of `benchmarks/README.md`.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path[:0] = [str(HERE.parent), str(HERE)]
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from passage import best_of  # benchmarks/passage.py
+from run import machine, versions  # benchmarks/run.py
+from scipy.integrate import solve_ivp
+
+import jaxbridge as jb
+from jaxbridge import _paper, _sweep, presets
+from jaxbridge._bridge import ModeSelection
+from jaxbridge._road import FaultingStep
+from jaxbridge._solve import crossing_time
+
+BRIDGES = ("B2", "B5")
+SPEED = 20.0
+FREE = 1.0  # [s] after the last axle leaves
+N_SAVE = 501
+SPEED_RANGE = (10.0, 35.0)
+FAST = dict(solver="rk4", n_save=N_SAVE, steps_per_period=12.0, dynamic_cutoff=50.0)
+REFERENCE = dict(solver="tsit5", n_save=N_SAVE, rtol=1e-10, atol=1e-13, max_steps=400_000)
+
+
+def paper_system(name: str, speed: float = SPEED, tmd_params=None):
+    """(bridge, CoupledSystem, t_end) of the paper's side-by-side case on bridge `name`."""
+    ps = _paper.PaperSettings(speed=speed)
+    bridge = presets.bridge(name, n_modes=ps.n_modes)
+    tmd = _paper.paper_tmd(bridge, ps)
+    if tmd_params is not None:
+        tmd = jb.TMD(tmd.mass, tmd_params[0], tmd_params[1], tmd.x, tmd.y)
+    road = FaultingStep(ps.step_height, 0.0, ps.step_length)
+    system = jb.build_system(bridge, _paper.paper_fleets(ps)["side_by_side"], tmds=[tmd],
+                             road=road)
+    return bridge, system, crossing_time(system) + FREE
+
+
+def timed_passage(system, t_end, settings, repeats):
+    """(compile s, best run s, Result) of `solve_system` with `settings`."""
+    # Under jit the bridge's frequencies are traced: resolve the cutoff and the steps first.
+    settings = settings.for_bridge(system.bridge)
+    n_steps = settings.rk4_steps(system.bridge, t_end) if settings.fixed_step else None
+    fn = eqx.filter_jit(lambda s: jb.solve_system(s, t_end, settings, n_steps=n_steps))
+    t0 = time.perf_counter()
+    res = jax.block_until_ready(fn(system))
+    first = time.perf_counter() - t0
+    run = best_of(lambda: fn(system), repeats)
+    return max(first - run, 0.0), run, res
+
+
+def measures(res, bridge):
+    mid = float(bridge.span) / 2
+    w = np.asarray(res.deflection(mid, 0.0))
+    a = np.asarray(res.acceleration(mid, 0.0))
+    return w, a
+
+
+def errors(res, bridge, ref):
+    """Relative errors against the reference: peak deflection, peak |acceleration|, and the
+    largest deflection difference over the record (each over the reference's peak)."""
+    w, a = measures(res, bridge)
+    w_ref, a_ref = ref
+    return {"peak_deflection": float(abs(w.max() / w_ref.max() - 1)),
+            "peak_acceleration": float(abs(np.abs(a).max() / np.abs(a_ref).max() - 1)),
+            "deflection_history": float(np.max(np.abs(w - w_ref)) / w_ref.max())}
+
+
+# ---------------------------------------------------------------------------------------------
+# The same model in NumPy (the equations of jaxbridge._rk4.FlatField, written with NumPy)
+# ---------------------------------------------------------------------------------------------
+
+
+class NumpyModel:
+    """The coupled deck-trucks-TMD equations in NumPy for the dynamic modes of `system`. Uses
+    jaxbridge's data only (modal properties, the deck's modes along each wheel line as cubic
+    Hermite nodal rows, the trucks' matrices, the TMD), not its code."""
+
+    def __init__(self, system, n_dynamic):
+        bridge = ModeSelection(system.bridge, tuple(range(n_dynamic)))
+        sel = jb.CoupledSystem(bridge=bridge, fleet=system.fleet, tmds=system.tmds,
+                               road=system.road, contact=system.contact)
+        tracks = sel.mode_tracks()
+        a = lambda v: np.asarray(v, float)  # noqa: E731
+        self.x_nodes = a(system.bridge.x_nodes)
+        self.rows = a(tracks.rows)  # (v, a, 2 nx, m)
+        self.span = float(bridge.span)
+        f = system.fleet
+        self.m_inv, self.k, self.c = a(f.mass_inverse), a(f.stiffness), a(f.damping)
+        self.b = a(f.contact_map)
+        self.kt, self.ct, self.p = a(f.tyre_stiffness), a(f.tyre_damping), a(f.static_load)
+        self.mask = np.asarray(f.contact_mask)
+        self.offset, self.start, self.speed = a(f.contact_offset), a(f.start), a(f.speed)
+        self.omega, self.zeta = a(bridge.angular_frequencies), a(bridge.damping_ratios)
+        self.mb = a(bridge.modal_masses)
+        t = system.tmds
+        self.phi_t = a(sel.tmd_phi())
+        self.kT, self.cT, self.mT = a(t.stiffness), a(t.damping), a(t.mass)
+        road = system.road
+        self.h, self.x0, self.ell = float(road.height), float(road.position), float(road.length)
+        self.nm = n_dynamic
+        self.nv, self.nd = self.k.shape[:2]
+        self.y0 = np.concatenate([a(leaf).ravel() for leaf in
+                                  jax.tree.leaves(sel.initial_state())])
+
+    def shapes(self, x):
+        """phi, dphi/dx (v, a, m) at contact positions x (v, a): cubic Hermite elements."""
+        nodes = self.x_nodes
+        on = (x >= 0) & (x <= self.span)
+        xi = np.where(on, x, 0.5 * self.span)
+        e = np.clip(np.searchsorted(nodes, xi, side="right") - 1, 0, nodes.size - 2)
+        hx = nodes[e + 1] - nodes[e]
+        s = (xi - nodes[e]) / hx
+        s2, s3 = s * s, s * s * s
+        basis = np.stack([1 - 3 * s2 + 2 * s3, hx * (s - 2 * s2 + s3), 3 * s2 - 2 * s3,
+                          hx * (s3 - s2)], -1)
+        slope = np.stack([(6 * s2 - 6 * s) / hx, 1 - 4 * s + 3 * s2, (6 * s - 6 * s2) / hx,
+                          3 * s2 - 2 * s], -1)
+        iv, ia = np.indices(x.shape)
+        block = self.rows[iv[..., None], ia[..., None], 2 * e[..., None] + np.arange(4)]
+        phi = np.einsum("vab,vabm->vam", basis, block)
+        dphi = np.einsum("vab,vabm->vam", slope, block)
+        return phi * on[..., None], dphi * on[..., None]
+
+    def road(self, x):
+        s = (x - self.x0 + self.ell) / self.ell
+        r = -self.h * 0.5 * (1 + np.cos(np.pi * np.clip(s, 0, 1)))
+        ramp = (s > 0) & (s < 1)
+        dr = np.where(ramp, self.h * 0.5 * np.pi / self.ell * np.sin(np.pi * np.clip(s, 0, 1)),
+                      0.0)
+        return r, dr
+
+    def rhs(self, t, y):
+        nm, nv, nd = self.nm, self.nv, self.nd
+        q, qd = y[:nm], y[nm:2 * nm]
+        z = y[2 * nm:2 * nm + nv * nd].reshape(nv, nd)
+        zd = y[2 * nm + nv * nd:2 * nm + 2 * nv * nd].reshape(nv, nd)
+        u, ud = y[-2:-1], y[-1:]
+        x = (self.start + self.speed * t)[:, None] - self.offset
+        phi, dphi = self.shapes(x)
+        r, dr = self.road(x)
+        v = self.speed[:, None]
+        delta = np.einsum("vad,vd->va", self.b, z) - phi @ q + r
+        delta_dot = np.einsum("vad,vd->va", self.b, zd) - phi @ qd - v * (dphi @ q) + v * dr
+        force = np.where(self.mask, np.maximum(self.p + self.kt * delta + self.ct * delta_dot,
+                                               0.0), 0.0)
+        f_t = self.kT * (u - self.phi_t @ q) + self.cT * (ud - self.phi_t @ qd)
+        qdd = ((np.einsum("vam,va->m", phi, force) + self.phi_t.T @ f_t) / self.mb
+               - 2 * self.zeta * self.omega * qd - self.omega**2 * q)
+        load = np.where(self.mask, self.p - force, 0.0)
+        gen = (-np.einsum("vde,ve->vd", self.k, z) - np.einsum("vde,ve->vd", self.c, zd)
+               + np.einsum("vad,va->vd", self.b, load))
+        zdd = np.einsum("vde,ve->vd", self.m_inv, gen)
+        return np.concatenate([qd, qdd, zd.ravel(), zdd.ravel(), ud, -f_t / self.mT])
+
+    def solve(self, t_end, method, n_steps=None, rtol=1e-6, atol=1e-9):
+        """Modal coordinates q (n_save, m) of the dynamic modes."""
+        ts = np.linspace(0.0, t_end, N_SAVE)
+        if method == "rk4":
+            h, every = t_end / n_steps, n_steps // (N_SAVE - 1)
+            y, out = self.y0.copy(), [self.y0]
+            for i in range(n_steps):
+                t = i * h
+                k1 = self.rhs(t, y)
+                k2 = self.rhs(t + h / 2, y + h / 2 * k1)
+                k3 = self.rhs(t + h / 2, y + h / 2 * k2)
+                k4 = self.rhs(t + h, y + h * k3)
+                y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                if (i + 1) % every == 0:
+                    out.append(y)
+            return np.array(out)[:, :self.nm]
+        sol = solve_ivp(self.rhs, (0.0, t_end), self.y0, method=method, rtol=rtol, atol=atol,
+                        t_eval=ts)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        return sol.y[:self.nm].T
+
+
+# ---------------------------------------------------------------------------------------------
+# The benchmark
+# ---------------------------------------------------------------------------------------------
+
+
+def bench_bridge(name, quick, repeats):
+    log = lambda msg: print(f"[{time.perf_counter() - T0:6.1f} s] {name}: {msg}",  # noqa: E731
+                            flush=True)
+    bridge, system, t_end = paper_system(name)
+    out = {"t_end_s": t_end, "frequencies_hz": np.asarray(bridge.frequencies).round(2).tolist()}
+    fast = jb.SolverSettings(**FAST)
+    n_dyn = fast.for_bridge(bridge).dynamic_modes
+    n_steps = fast.rk4_steps(bridge, t_end)
+    out.update(dynamic_modes=n_dyn, rk4_steps=n_steps)
+
+    _, ref_s, ref_res = timed_passage(system, t_end, jb.SolverSettings(**REFERENCE), 1)
+    ref = measures(ref_res, bridge)
+    out["reference"] = {"run_s": ref_s, "steps": int(ref_res.num_steps),
+                        "peak_deflection_mm": 1e3 * float(ref[0].max()),
+                        "peak_acceleration_m_s2": float(np.abs(ref[1]).max())}
+    log(f"reference {ref_s:.1f} s, peak {1e3 * ref[0].max():.4f} mm")
+
+    rows = {}
+    for label, settings in (
+            ("rk4", fast),
+            ("rk4-diffrax", jb.SolverSettings(**{**FAST, "solver": "rk4-diffrax"})),
+            ("tsit5", jb.SolverSettings("tsit5", n_save=N_SAVE, rtol=1e-6, atol=1e-9,
+                                        dynamic_cutoff=50.0))):
+        compile_s, run_s, res = timed_passage(system, t_end, settings, repeats)
+        rows[label] = {"compile_s": compile_s, "run_s": run_s, "steps": int(res.num_steps),
+                       "errors": errors(res, bridge, ref)}
+        log(f"{label:12s} compile {compile_s:5.2f} s run {run_s * 1e3:7.1f} ms "
+            f"({int(res.num_steps)} steps)")
+    out["passage"] = rows
+
+    model = NumpyModel(system, n_dyn)
+    phi_mid = np.asarray(ModeSelection(bridge, tuple(range(n_dyn))).mode_shapes(
+        float(bridge.span) / 2, 0.0))
+    numpy_rows = {}
+    for label, kw in (("scipy_rk45", dict(method="RK45")),
+                      ("numpy_rk4", dict(method="rk4", n_steps=n_steps))):
+        t0 = time.perf_counter()
+        q = model.solve(t_end, **kw)
+        run_s = time.perf_counter() - t0
+        w = q @ phi_mid
+        numpy_rows[label] = {"run_s": run_s}
+        log(f"{label:12s} {run_s:.2f} s")
+        numpy_rows[label]["_w"] = w
+    # Same equations: jaxbridge's dynamic-mode deflection against NumPy's (same RK4 steps).
+    q_dyn = np.asarray(jb.solve_system(system, t_end, fast).q)[:, :n_dyn]
+    w_jax = q_dyn @ phi_mid
+    numpy_rows["max_difference_numpy_rk4_vs_jaxbridge_rk4"] = float(
+        np.max(np.abs(numpy_rows["numpy_rk4"].pop("_w") - w_jax)) / np.max(np.abs(w_jax)))
+    w_rk45 = numpy_rows["scipy_rk45"].pop("_w")
+    numpy_rows["max_difference_scipy_rk45_vs_jaxbridge_rk4"] = float(
+        np.max(np.abs(w_rk45 - w_jax)) / np.max(np.abs(w_jax)))
+    out["numpy_scipy"] = numpy_rows
+    out["scipy_ratio_passage"] = numpy_rows["scipy_rk45"]["run_s"] / rows["rk4"]["run_s"]
+    out["scipy_ratio_passage_over_tsit5"] = (numpy_rows["scipy_rk45"]["run_s"]
+                                             / rows["tsit5"]["run_s"])
+    out["numpy_rk4_ratio_passage"] = numpy_rows["numpy_rk4"]["run_s"] / rows["rk4"]["run_s"]
+
+    out["gradient"] = bench_gradient(name, repeats, log)
+    out["accuracy"] = bench_accuracy(system, bridge, t_end, ref, quick, log)
+    return out
+
+
+def bench_gradient(name, repeats, log):
+    """d/d(TMD frequency, damping) of a smooth peak of the mid-span deflection: reverse mode
+    (checkpointed RK4) and forward mode (jacfwd), each over the forward cost."""
+    bridge, system, t_end = paper_system(name)
+    fast = jb.SolverSettings(**FAST).for_bridge(bridge)
+    n_steps = fast.rk4_steps(bridge, t_end)
+    tmd = system.tmds
+    mid = float(bridge.span) / 2
+
+    def peak(p, adjoint):
+        tmds = eqx.tree_at(lambda t: (t.frequency, t.damping_ratio), tmd,
+                           (tmd.frequency.at[0].set(p[0]), tmd.damping_ratio.at[0].set(p[1])))
+        s = eqx.tree_at(lambda s: s.tmds, system, tmds)
+        settings = jb.SolverSettings(**{**FAST, "dynamic_cutoff": None},
+                                     dynamic_modes=fast.dynamic_modes, adjoint=adjoint)
+        res = jb.solve_system(s, t_end, settings, n_steps=n_steps)
+        return jb.smooth_max(res.deflection(mid, 0.0), 1e-5)
+
+    p0 = jnp.array([float(tmd.frequency[0]), float(tmd.damping_ratio[0])])
+    fns = {"forward": jax.jit(lambda p: peak(p, "checkpoint")),
+           "reverse": jax.jit(jax.grad(lambda p: peak(p, "checkpoint"))),
+           "forward_mode": jax.jit(jax.jacfwd(lambda p: peak(p, "forward")))}
+    out = {}
+    for label, fn in fns.items():
+        t0 = time.perf_counter()
+        value = jax.block_until_ready(fn(p0))
+        first = time.perf_counter() - t0
+        run = best_of(lambda fn=fn: fn(p0), repeats)
+        out[label] = {"compile_s": max(first - run, 0.0), "run_s": run,
+                      "value": np.asarray(value).tolist()}
+        log(f"gradient {label:12s} compile {first - run:5.2f} s run {run * 1e3:7.1f} ms")
+    out["reverse_over_forward"] = out["reverse"]["run_s"] / out["forward"]["run_s"]
+    out["forward_mode_over_forward"] = out["forward_mode"]["run_s"] / out["forward"]["run_s"]
+    g_r, g_f = np.asarray(out["reverse"]["value"]), np.asarray(out["forward_mode"]["value"])
+    out["reverse_vs_forward_mode"] = float(np.max(np.abs(g_r - g_f)) / np.max(np.abs(g_f)))
+    return out
+
+
+def bench_accuracy(system, bridge, t_end, ref, quick, log):
+    """Errors and run time for dynamic-mode cutoffs, RK4 steps per period and Tsit5
+    tolerances, against the reference."""
+    if quick:
+        grid = [("rk4", c, spp) for c in (None, 50.0, 25.0) for spp in (8.0, 12.0, 20.0)]
+        grid += [("tsit5", None, rtol) for rtol in (1e-5, 1e-7)]
+    else:
+        grid = [("rk4", c, spp) for c in (None, 100.0, 50.0, 25.0, 15.0)
+                for spp in (6.0, 8.0, 12.0, 20.0, 40.0)]
+        grid += [("tsit5", c, rtol) for c in (None, 50.0) for rtol in (1e-5, 1e-6, 1e-7, 1e-8)]
+    rows = []
+    for solver, cutoff, knob in grid:
+        if solver == "rk4":
+            settings = jb.SolverSettings("rk4", n_save=N_SAVE, steps_per_period=knob,
+                                         dynamic_cutoff=cutoff)
+        else:
+            settings = jb.SolverSettings("tsit5", n_save=N_SAVE, rtol=knob, atol=knob * 1e-3,
+                                         dynamic_cutoff=cutoff)
+        _, run_s, res = timed_passage(system, t_end, settings, 3)
+        n_dyn = settings.for_bridge(bridge).dynamic_modes or bridge.n_modes
+        row = {"solver": solver, "dynamic_cutoff_hz": cutoff, "dynamic_modes": n_dyn,
+               ("steps_per_period" if solver == "rk4" else "rtol"): knob,
+               "steps": int(res.num_steps), "run_s": run_s, **errors(res, bridge, ref)}
+        rows.append(row)
+        log(f"accuracy {solver} cutoff {cutoff} {knob:g}: {run_s * 1e3:6.1f} ms, peak "
+            f"{row['peak_deflection']:.1e}, acc {row['peak_acceleration']:.1e}")
+    return rows
+
+
+def sweep_once(name, n_speeds, shift=0.0):
+    bridge, system, _ = paper_system(name)
+    speeds = np.linspace(*SPEED_RANGE, n_speeds) + shift
+    return _sweep.sweep(bridge, _paper.paper_fleets(_paper.PaperSettings())["side_by_side"],
+                        speeds=speeds, tmds=[_paper.paper_tmd(bridge, _paper.PaperSettings())],
+                        road=system.road, settings=jb.SolverSettings(**FAST),
+                        free_vibration=FREE, progress=False)
+
+
+def bench_sweep(name, n_speeds, repeats):
+    before = _sweep.trace_count()
+    t0 = time.perf_counter()
+    res = sweep_once(name, n_speeds)
+    first = time.perf_counter() - t0
+    runs = []
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        sweep_once(name, n_speeds, shift=1e-3 * (i + 1))
+        runs.append(time.perf_counter() - t0)
+    run = min(runs)
+    return {"devices": len(jax.local_devices()), "n_passages": n_speeds,
+            "compile_s": max(first - run, 0.0), "run_s": run, "passages_per_s": n_speeds / run,
+            "traces": _sweep.trace_count() - before, "chunks": res.n_computed,
+            "steps_mean": float(np.mean(res.n_steps)), "daf_max": float(np.nanmax(res.daf))}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--bridges", nargs="+", default=list(BRIDGES))
+    parser.add_argument("--n-speeds", type=int, default=256)
+    parser.add_argument("--devices", type=int, default=2)
+    parser.add_argument("--worker-sweep", metavar="BRIDGE", help=argparse.SUPPRESS)
+    parser.add_argument("--repeats", type=int, default=None)
+    parser.add_argument("--sweep-timeout", type=int, default=300,
+                        help="seconds before a sweep subprocess counts as hung")
+    parser.add_argument("--out", default=str(HERE / "results.json"))
+    parser.add_argument("--readme", default=str(HERE / "README.md"))
+    args = parser.parse_args()
+    repeats = args.repeats or (3 if args.quick else 10)
+    if args.worker_sweep:
+        print(json.dumps(bench_sweep(args.worker_sweep, args.n_speeds, 1 if args.quick else 2)))
+        return
+    out = {"machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M"),
+           "versions": versions(), "quick": args.quick, "speed_m_s": SPEED, "n_save": N_SAVE,
+           "fast_settings": FAST, "reference_settings": REFERENCE, "bridges": {}}
+    for name in args.bridges:
+        row = bench_bridge(name, args.quick, repeats)
+        for devices in (1, args.devices):
+            env = dict(os.environ, JAX_PLATFORMS="cpu",
+                       XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}")
+            argv = [sys.executable, __file__, "--worker-sweep", name, "--n-speeds",
+                    str(args.n_speeds)] + (["--quick"] if args.quick else [])
+            key = f"sweep_{devices}_devices"
+            try:
+                proc = subprocess.run(argv, env=env, capture_output=True, text=True,
+                                      timeout=args.sweep_timeout)
+            except subprocess.TimeoutExpired:
+                row[key] = {"error": f"no result within {args.sweep_timeout} s"}
+                print(f"{name}: sweep on {devices} device(s): {row[key]['error']}", flush=True)
+                continue
+            if proc.returncode:
+                raise RuntimeError(proc.stderr[-3000:])
+            row[key] = json.loads(proc.stdout.strip().splitlines()[-1])
+            print(f"[{time.perf_counter() - T0:6.1f} s] {name}: sweep on {devices} device(s): "
+                  f"{row[key]['passages_per_s']:.1f} passages/s", flush=True)
+        scipy_total = row["numpy_scipy"]["scipy_rk45"]["run_s"] * args.n_speeds
+        for devices, key in ((1, "scipy_ratio_sweep"), (args.devices,
+                                                        "scipy_ratio_sweep_all_devices")):
+            sweep = row[f"sweep_{devices}_devices"]
+            row[key] = scipy_total / sweep["run_s"] if "run_s" in sweep else None
+        out["bridges"][name] = row
+    out["total_s"] = time.perf_counter() - T0
+    path = Path(args.out)
+    results = json.loads(path.read_text()) if path.exists() else {}
+    results["paper_case"] = out
+    path.write_text(json.dumps(results, indent=2) + "\n")
+    write_readme(out, Path(args.readme))
+    print(f"wrote {path} and the paper-case table in {args.readme} ({out['total_s']:.0f} s)")
+
+
+def table(out) -> str:
+    m = out["machine"]
+    lines = [f"Machine: {m['cpu']}, {m['cores']} cores (load average "
+             f"{m['load_average_1min_at_start']:.1f} at start). Date {out['date']}. jax "
+             f"{out['versions']['jax']}, diffrax {out['versions']['diffrax']}"
+             f"{' (--quick)' if out['quick'] else ''}. Fast settings: RK4 (jaxbridge's loop), "
+             f"{FAST['steps_per_period']:g} steps per period of the highest dynamic mode, modes "
+             f"up to {FAST['dynamic_cutoff']:g} Hz dynamic, {N_SAVE} saved times.", ""]
+    names = list(out["bridges"])
+    lines += ["| measure | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+
+    def row(label, fn):
+        lines.append(f"| {label} | " + " | ".join(fn(out["bridges"][n]) for n in names) + " |")
+
+    row("passage length; dynamic modes; RK4 steps",
+        lambda b: f"{b['t_end_s']:.2f} s; {b['dynamic_modes']} of 20; {b['rk4_steps']}")
+    row("compile, fast passage", lambda b: f"{b['passage']['rk4']['compile_s']:.1f} s")
+    row("one passage, fast (RK4 loop)", lambda b: f"{b['passage']['rk4']['run_s'] * 1e3:.1f} ms")
+    row("one passage, diffrax RK4, same steps",
+        lambda b: f"{b['passage']['rk4-diffrax']['run_s'] * 1e3:.1f} ms")
+    row("one passage, diffrax Tsit5 rtol 1e-6 (same cutoff)",
+        lambda b: f"{b['passage']['tsit5']['run_s'] * 1e3:.1f} ms "
+                  f"({b['passage']['tsit5']['steps']} steps)")
+    row("SciPy solve_ivp RK45 rtol 1e-6, same model",
+        lambda b: f"{b['numpy_scipy']['scipy_rk45']['run_s']:.2f} s")
+    row("NumPy RK4 loop, same steps",
+        lambda b: f"{b['numpy_scipy']['numpy_rk4']['run_s']:.2f} s")
+    row("**scipy_ratio_passage** (SciPy RK45 / fast)", lambda b: f"{b['scipy_ratio_passage']:.0f}")
+    row("SciPy RK45 / jaxbridge Tsit5", lambda b: f"{b['scipy_ratio_passage_over_tsit5']:.0f}")
+    row("NumPy RK4 / jaxbridge RK4", lambda b: f"{b['numpy_rk4_ratio_passage']:.0f}")
+    row("NumPy RK4 vs jaxbridge RK4 (same equations), max difference",
+        lambda b: f"{b['numpy_scipy']['max_difference_numpy_rk4_vs_jaxbridge_rk4']:.1e}")
+    def rate(sweep):
+        if "error" in sweep:
+            return sweep["error"]
+        return f"{sweep['passages_per_s']:.0f} passages/s (compile {sweep['compile_s']:.0f} s)"
+
+    def ratio(value):
+        return "-" if value is None else f"{value:.0f}"
+
+    row("256-speed sweep, 1 device", lambda b: rate(b["sweep_1_devices"]))
+    row("256-speed sweep, 2 host devices", lambda b: rate(b["sweep_2_devices"]))
+    row("**scipy_ratio_sweep** (1 device / 2 devices)",
+        lambda b: f"{ratio(b['scipy_ratio_sweep'])} / "
+                  f"{ratio(b['scipy_ratio_sweep_all_devices'])}")
+    row("gradient (2 TMD parameters) over forward: reverse / forward mode",
+        lambda b: f"{b['gradient']['reverse_over_forward']:.2f} / "
+                  f"{b['gradient']['forward_mode_over_forward']:.2f}")
+    row("compile: forward / reverse / forward-mode gradient",
+        lambda b: f"{b['gradient']['forward']['compile_s']:.1f} / "
+                  f"{b['gradient']['reverse']['compile_s']:.1f} / "
+                  f"{b['gradient']['forward_mode']['compile_s']:.1f} s")
+    row("fast passage error: peak deflection / peak acceleration",
+        lambda b: f"{b['passage']['rk4']['errors']['peak_deflection']:.1e} / "
+                  f"{b['passage']['rk4']['errors']['peak_acceleration']:.1e}")
+    for name in names:
+        b = out["bridges"][name]
+        lines += ["", f"Accuracy against cost, {name} (reference: Tsit5 rtol 1e-10, all 20 modes "
+                  f"dynamic, {b['reference']['run_s']:.1f} s; peak "
+                  f"{b['reference']['peak_deflection_mm']:.4f} mm, "
+                  f"{b['reference']['peak_acceleration_m_s2']:.3f} m/s^2). Errors relative.", "",
+                  "| solver | dynamic modes (cutoff) | steps/period or rtol | steps | run | "
+                  "peak deflection | peak acceleration | deflection history |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in b["accuracy"]:
+            cutoff = "all" if r["dynamic_cutoff_hz"] is None else f"{r['dynamic_cutoff_hz']:g} Hz"
+            knob = r.get("steps_per_period", r.get("rtol"))
+            lines.append(f"| {r['solver']} | {r['dynamic_modes']} ({cutoff}) | {knob:g} | "
+                         f"{r['steps']} | {r['run_s'] * 1e3:.1f} ms | "
+                         f"{r['peak_deflection']:.1e} | {r['peak_acceleration']:.1e} | "
+                         f"{r['deflection_history']:.1e} |")
+    lines += ["", f"Whole run: {out['total_s']:.0f} s."]
+    return "\n".join(lines)
+
+
+START, END = "<!-- paper-case:start -->", "<!-- paper-case:end -->"
+
+
+def write_readme(out, path: Path):
+    text = path.read_text() if path.exists() else "# Benchmarks\n"
+    if START not in text:
+        text += f"\n{START}\n{END}\n"
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    path.write_text(f"{head}{START}\n{table(out)}\n{END}{tail}")
+
+
+T0 = time.perf_counter()
+
+if __name__ == "__main__":
+    main()
