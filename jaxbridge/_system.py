@@ -200,7 +200,7 @@ class CoupledSystem(eqx.Module):
         rhs_q = jnp.einsum("vam,va->m", phi, p + k_t * r)
         rhs_z = -jnp.einsum("vad,va->vd", b, k_t * r).reshape(-1)
         matrix = jnp.block([[k_qq, k_qz], [k_qz.T, k_zz]])
-        solution = jnp.linalg.solve(matrix, jnp.concatenate([rhs_q, rhs_z]))
+        solution = solve_spd(matrix, jnp.concatenate([rhs_q, rhs_z]))
         q0 = solution[:n_m]
         z0 = solution[n_m:].reshape(n_v, n_d)
         u0 = self.tmd_phi() @ q0
@@ -216,3 +216,32 @@ class CoupledSystem(eqx.Module):
              ) / fleet.speed[:, None, None]
         t = jnp.where(fleet.contact_mask[..., None], t, -1.0)
         return jnp.sort(t.ravel())
+
+
+def solve_spd(a: Float[Array, "n n"], b: Float[Array, " n"]) -> Float[Array, " n"]:
+    """x with a x = b for a symmetric positive definite `a`, by Gaussian elimination in `lax`
+    (no pivoting: stable for SPD matrices).
+
+    Why not `jnp.linalg.solve`: vmapped over a sweep chunk it becomes jaxlib's batched LAPACK
+    kernel, which spreads the batch over the CPU thread pool and waits for it; with several
+    host devices sharing that pool, both devices' threads can wait on each other for ever
+    (found 2026-12-13 in a 2-device sweep of the paper's case: `ParallelBatchMap` in the LU
+    kernel). Elimination in `lax` has no custom call, and the static system is small.
+    """
+    n = a.shape[0]
+    ab = jnp.concatenate([a, b[:, None]], axis=1)
+    rows = jnp.arange(n)
+
+    def eliminate(k, ab):
+        pivot = ab[k] / ab[k, k]
+        below = jnp.where(rows > k, ab[:, k], 0.0)
+        return ab - below[:, None] * pivot[None, :]
+
+    ab = jax.lax.fori_loop(0, n, eliminate, ab)
+
+    def substitute(i, x):
+        k = n - 1 - i
+        return x.at[k].set((ab[k, n] - ab[k, :n] @ x) / ab[k, k])
+
+    return jax.lax.fori_loop(0, n, substitute, jnp.zeros(n, ab.dtype))
+

@@ -15,13 +15,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 from helpers import YY_EI, YY_MASS_PER_LENGTH, YY_SPAN, YY_SPRING, YY_VEHICLE_MASS
 
 import jaxbridge as jb
 from jaxbridge import _sweep
+from jaxbridge._system import solve_spd
 
 ROOT = Path(__file__).resolve().parents[1]
 MID = YY_SPAN / 2
@@ -395,3 +398,24 @@ def test_adaptive_tsit5_sweep_matches_simulate():
         np.testing.assert_allclose(res.peak_acceleration[i, 0, 0, 0, 0],
                                    np.abs(np.asarray(one.acceleration(MID))).max(), rtol=1e-9)
         assert res.num_steps[i, 0, 0, 0] == int(one.num_steps)
+
+
+def test_no_lapack_kernel_in_a_passage():
+    """Regression (found 2026-12-13): a sweep of the paper's case over 2 CPU host devices
+    stalled for ever. Vmapped over a chunk, `jnp.linalg.solve` in the static initial state
+    became jaxlib's batched LAPACK LU, which waits on the CPU thread pool whose threads both
+    devices' computations occupy. The passage now lowers with no LAPACK call at all, and the
+    elimination that replaced it (`solve_spd`) matches `numpy.linalg.solve` to 1e-12 on a
+    badly scaled SPD matrix (the static system mixes N/m of the deck and N m/rad of trucks)."""
+    system = jb.build_system(beam(), [car()], 20.0, designs()[1])
+    settings = jb.SolverSettings("rk4", n_save=11, n_steps=100)
+    hlo = eqx.filter_jit(lambda s: jb.solve_system(s, 1.0, settings).q).lower(system).as_text()
+    assert "lapack" not in hlo.lower()
+    rng = np.random.default_rng(0)
+    m = rng.normal(size=(40, 40))
+    scale = np.diag(10 ** rng.uniform(0, 9, 40))
+    a = scale @ (m @ m.T + 40 * np.eye(40)) @ scale
+    b = rng.normal(size=40)
+    x = np.asarray(solve_spd(jnp.asarray(a), jnp.asarray(b)))
+    ref = np.linalg.solve(a, b)
+    assert np.abs(x - ref).max() <= 1e-12 * np.abs(ref).max()
