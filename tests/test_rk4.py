@@ -101,7 +101,7 @@ def test_rk4_loop_matches_diffrax_rk4(rk4_results, dynamic):
 
 def test_rk4_gradient_reverse_equals_forward_mode_and_fd(deck_case):
     """d(smooth peak deflection)/d(TMD frequency, damping) through the RK4 loop: reverse mode
-    (checkpoint per saved time) and forward mode agree to 1e-10, and match central finite
+    (every step's residuals kept) and forward mode agree to 1e-10, and match central finite
     differences (h = 1e-4 relative) to 1e-5."""
     deck, system, t_end = deck_case
     n_steps = jb.SolverSettings("rk4", n_save=201, steps_per_period=16).rk4_steps(deck, t_end)
