@@ -389,15 +389,17 @@ def scan_rk4(system, t_end, n_steps):
     return y.q
 
 
-def bench_scaling(case, modes, vehicles, repeats, n_steps=2000):
-    """Time per RK4 step of one passage against the number of modes (diffrax and a plain
-    scan) and of vehicles."""
+def bench_scaling(case, modes, vehicles, repeats, min_steps=2000):
+    """Time per RK4 step of one passage against the number of modes (the RK4 loop, diffrax and
+    a plain scan) and of vehicles. At least `min_steps` steps, more where the highest mode
+    needs them to stay stable (the RK4 loop reports a blown-up solution)."""
     rows_modes, rows_vehicles = [], []
-    settings = rk4_settings(n_steps=n_steps)
-    diffrax_settings = jb.SolverSettings("rk4-diffrax", n_save=N_SAVE, n_steps=n_steps)
     for n_modes in modes:
         beam, vehicles_, tmds = CASES[case](n_modes)
         t_end = crossing(SPEED) + FREE
+        n_steps = max(min_steps, rk4_settings().rk4_steps(beam, t_end))
+        settings = rk4_settings(n_steps=n_steps)
+        diffrax_settings = jb.SolverSettings("rk4-diffrax", n_save=N_SAVE, n_steps=n_steps)
         system = jb.build_system(beam, vehicles_, SPEED, tmds)
         loop_fn = eqx.filter_jit(lambda s: jb.solve_system(s, t_end, settings).q)
         diffrax_fn = eqx.filter_jit(lambda s: jb.solve_system(s, t_end, diffrax_settings).q)
@@ -405,7 +407,7 @@ def bench_scaling(case, modes, vehicles, repeats, n_steps=2000):
         _, r = first_and_best(lambda: loop_fn(system), repeats)
         _, d = first_and_best(lambda: diffrax_fn(system), repeats)
         _, s = first_and_best(lambda: scan_fn(system), repeats)
-        row = {"n_modes": n_modes, "rk4_us_per_step": r / n_steps * 1e6,
+        row = {"n_modes": n_modes, "n_steps": n_steps, "rk4_us_per_step": r / n_steps * 1e6,
                "diffrax_us_per_step": d / n_steps * 1e6, "scan_us_per_step": s / n_steps * 1e6}
         rows_modes.append(row)
         log(f"  modes {n_modes:3d}: rk4 {row['rk4_us_per_step']:6.1f}, diffrax "
@@ -418,6 +420,8 @@ def bench_scaling(case, modes, vehicles, repeats, n_steps=2000):
             continue
         beam, vehicles_, tmds = CASES[case](modes[len(modes) // 2], n_vehicles)
         t_end = crossing(SPEED, n_vehicles) + FREE
+        n_steps = max(min_steps, rk4_settings().rk4_steps(beam, t_end))
+        settings = rk4_settings(n_steps=n_steps)
         system = jb.build_system(beam, vehicles_, SPEED, tmds)
         fn = eqx.filter_jit(lambda s, t_end=t_end: jb.solve_system(s, t_end, settings).q)
         _, d = first_and_best(lambda: fn(system), repeats)
@@ -547,7 +551,11 @@ def main():
     out["scaling_modes"], out["scaling_vehicles"] = rows_m, rows_v
     out["total_s"] = time.perf_counter() - t_start
     out["load_average_1min_at_end"] = os.getloadavg()[0]
-    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
+    path = Path(args.out)
+    previous = json.loads(path.read_text()) if path.exists() else {}
+    if "paper_case" in previous:  # written by paper_case.py: kept
+        out["paper_case"] = previous["paper_case"]
+    path.write_text(json.dumps(out, indent=2) + "\n")
     write_readme(out, Path(args.readme))
     log(f"wrote {args.out} and the table in {args.readme} ({out['total_s']:.0f} s in all)")
 
