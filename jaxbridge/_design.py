@@ -735,10 +735,12 @@ class DesignProblem:
     - `adjoint`: "auto" (default), "forward" or "checkpoint". Forward mode (`jax.jacfwd` with
       `diffrax.ForwardMode`) costs one tangent per free scalar; reverse mode
       (`RecursiveCheckpointAdjoint`) one backward pass whatever their number, but recomputes
-      the forward solve between checkpoints. For two free scalars on the 3-mode test case
-      (`benchmarks/design.py`, 2 shared CPU cores) both cost about 3.5x the objective alone
-      (0.22 and 0.23 s against 0.064 s for 3 passages), but forward mode compiled in about
-      25 s and reverse mode in 45 s. Forward mode's cost grows with the number of free
+      the forward solve between checkpoints (jaxbridge's RK4 loop keeps every step's
+      residuals instead). For two free scalars on the 3-mode test case (`benchmarks/design.py`,
+      2 shared CPU cores, measured with diffrax's RK4 before the RK4 loop) both cost about 3.5x
+      the objective alone (0.22 and 0.23 s against 0.064 s for 3 passages), but forward mode
+      compiled in about 25 s and reverse mode in 45 s; on the paper's case with the RK4 loop
+      (`benchmarks/paper_case.py`) reverse mode costs 2.7-2.9x and forward mode 3.2-3.4x. Forward mode's cost grows with the number of free
       scalars, reverse mode's does not: "auto" picks forward up to
       `FORWARD_MODE_MAX_PARAMETERS` (8) free scalars, reverse above. Both differentiate the
       same discrete solve, so they agree to rounding, also through Tsit5's adaptive steps
