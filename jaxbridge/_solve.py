@@ -57,8 +57,9 @@ class SolverSettings(eqx.Module):
     - `rtol`, `atol`: Tsit5 tolerances (atol in metres of modal coordinate).
     - `max_steps`: Tsit5 step budget.
     - `adjoint`: "checkpoint" (reverse mode: diffrax's RecursiveCheckpointAdjoint; "rk4" keeps
-      every step's residuals instead, a few KB a step) or "forward" (forward mode only, cheaper for a few
-      parameters; "rk4" then takes exactly its step count even when it is traced).
+      every step's residuals instead, a few KB a step) or "forward" (forward mode only,
+      cheaper for a few parameters; "rk4" then takes exactly its step count even when it is
+      traced).
     - `dynamic_modes`: integrate only the lowest this many modes dynamically; the bridge's
       remaining modes respond quasi-statically to the contact and TMD forces at each saved time
       (a residual-flexibility correction of the deflection). The explicit step is then set by
