@@ -741,8 +741,9 @@ class DesignProblem:
       the objective alone (0.22 and 0.23 s against 0.064 s for 3 passages), but forward mode
       compiled in about 25 s and reverse mode in 45 s; on the paper's case with the RK4 loop
       (`benchmarks/paper_case.py`) reverse mode costs 2.7-2.9x and forward mode 3.2-3.4x.
-      Forward mode's cost grows with the number of free scalars, reverse mode's does not: "auto" picks forward up to
-      `FORWARD_MODE_MAX_PARAMETERS` (8) free scalars, reverse above. Both differentiate the
+      Forward mode's cost grows with the number of free scalars, reverse mode's does not:
+      "auto" picks forward up to `FORWARD_MODE_MAX_PARAMETERS` (8) free scalars, reverse
+      above. Both differentiate the
       same discrete solve, so they agree to rounding, also through Tsit5's adaptive steps
       (`tests/test_gradients.py`: 1e-15).
     - `n_save`: saved times per passage (default 401); `n_steps`: RK4 steps per passage
