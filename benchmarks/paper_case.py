@@ -19,6 +19,7 @@ paper-case markers of `benchmarks/README.md`.
 """
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -96,7 +97,7 @@ def errors(res, bridge, ref):
 
 
 # ---------------------------------------------------------------------------------------------
-# The same model in NumPy (the equations of jaxbridge._rk4.FlatField, written with NumPy)
+# The same model in NumPy (the equations of jaxbridge._system.CoupledSystem, written with NumPy)
 # ---------------------------------------------------------------------------------------------
 
 
@@ -285,9 +286,8 @@ def bench_gradient(name, repeats, log):
         tmds = eqx.tree_at(lambda t: (t.frequency, t.damping_ratio), tmd,
                            (tmd.frequency.at[0].set(p[0]), tmd.damping_ratio.at[0].set(p[1])))
         s = eqx.tree_at(lambda s: s.tmds, system, tmds)
-        settings = jb.SolverSettings(**{**FAST, "dynamic_cutoff": None},
-                                     dynamic_modes=fast.dynamic_modes, adjoint=adjoint)
-        res = jb.solve_system(s, t_end, settings, n_steps=n_steps)
+        res = jb.solve_system(s, t_end, dataclasses.replace(fast, adjoint=adjoint),
+                              n_steps=n_steps)
         return jb.smooth_max(res.deflection(mid, 0.0), 1e-5)
 
     p0 = jnp.array([float(tmd.frequency[0]), float(tmd.damping_ratio[0])])

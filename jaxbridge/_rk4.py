@@ -22,14 +22,12 @@ motion at its `2 m_bound + 1` stage times t0 + j h / 2, then takes its steps:
 
 import math
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 from jax.flatten_util import ravel_pytree
-from jaxtyping import Array, Bool, Float
 
 from ._state import State
-from ._system import CoupledSystem, KnownMotion
+from ._system import CoupledSystem
 
 
 def interval_bound(m: int) -> int:
@@ -52,8 +50,10 @@ def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: 
     h = t_end / (n_intervals * m)
     half = jnp.arange(2 * m_bound + 1) * 0.5
     tracks = system.mode_tracks()
-    field = FlatField.from_system(system)
     flat0, unravel = ravel_pytree(y0)
+
+    def field(y, known):  # on the flat state vector: one array op per RK4 combination
+        return ravel_pytree(system.vector_field(None, unravel(y), known))[0]
 
     def rk4_step(y, known, j):
         at = lambda i: jax.tree.map(lambda a: a[i], known)  # noqa: E731
@@ -78,81 +78,3 @@ def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: 
 
     _, ys = jax.lax.scan(interval, flat0, jnp.arange(n_intervals, dtype=float))
     return jax.vmap(unravel)(jnp.concatenate([flat0[None], ys]))
-
-
-class FlatField(eqx.Module):
-    """`CoupledSystem.vector_field` on the flat state vector y = [q, q_dot, z, z_dot, u, u_dot]
-    (the order of `State`'s fields), with everything constant in time prepared once per
-    passage: the suspensions as -M^-1 [K C] per vehicle, the wheel loads into the vehicles as
-    -M^-1 B^T, the TMDs' springs with their mode shapes. Only the mode shapes at the moving
-    wheels change, and they come from `KnownMotion`. The same equations as `vector_field`
-    (checked to 1e-15), in fewer and larger kernels.
-    """
-
-    n_modes: int = eqx.field(static=True)
-    omega2: Float[Array, " modes"]
-    two_zeta_omega: Float[Array, " modes"]
-    modal_mass: Float[Array, " modes"]
-    suspension: Float[Array, "vehicles dofs 2dofs"]  # -M^-1 [K C]
-    load_in: Float[Array, "vehicles dofs contacts"]  # -M^-1 B^T
-    load_static: Float[Array, "vehicles dofs"]  # M^-1 B^T P
-    contact_map: Float[Array, "vehicles contacts dofs"]
-    static_load: Float[Array, "vehicles contacts"]
-    tyre_stiffness: Float[Array, "vehicles contacts"]
-    tyre_damping: Float[Array, "vehicles contacts"]
-    speed: Float[Array, "vehicles 1"]
-    mask: Bool[Array, "vehicles contacts"]
-    tmd_phi: Float[Array, "tmds modes"]
-    tmd_stiffness: Float[Array, " tmds"]
-    tmd_damping: Float[Array, " tmds"]
-    tmd_mass: Float[Array, " tmds"]
-    contact: object
-
-    @staticmethod
-    def from_system(system: CoupledSystem) -> "FlatField":
-        bridge, fleet, tmds = system.bridge, system.fleet, system.tmds
-        omega = bridge.angular_frequencies
-        m_inv = fleet.mass_inverse
-        suspension = -jnp.einsum("vde,vef->vdf", m_inv,
-                                 jnp.concatenate([fleet.stiffness, fleet.damping], axis=2))
-        load_in = -jnp.einsum("vde,vae->vda", m_inv, fleet.contact_map)
-        mask = fleet.contact_mask
-        return FlatField(
-            n_modes=bridge.n_modes, omega2=omega**2,
-            two_zeta_omega=2 * bridge.damping_ratios * omega, modal_mass=bridge.modal_masses,
-            suspension=suspension, load_in=load_in,
-            load_static=-jnp.einsum("vda,va->vd", load_in, jnp.where(mask, fleet.static_load,
-                                                                     0.0)),
-            contact_map=fleet.contact_map, static_load=fleet.static_load,
-            tyre_stiffness=fleet.tyre_stiffness, tyre_damping=fleet.tyre_damping,
-            speed=fleet.speed[:, None], mask=mask, tmd_phi=system.tmd_phi(),
-            tmd_stiffness=jnp.where(tmds.mask, tmds.stiffness, 0.0),
-            tmd_damping=jnp.where(tmds.mask, tmds.damping, 0.0),
-            tmd_mass=jnp.where(tmds.mask, tmds.mass, 1.0), contact=system.contact,
-        )
-
-    def __call__(self, y: Float[Array, " n"], known: KnownMotion) -> Float[Array, " n"]:
-        n_m = self.n_modes
-        n_v, n_d = self.load_static.shape
-        n_t = self.tmd_mass.shape[0]
-        vd = n_v * n_d
-        q, q_dot = y[:n_m], y[n_m: 2 * n_m]
-        zz = y[2 * n_m: 2 * n_m + 2 * vd].reshape(2, n_v, n_d)
-        u, u_dot = y[2 * n_m + 2 * vd: 2 * n_m + 2 * vd + n_t], y[2 * n_m + 2 * vd + n_t:]
-        w = known.phi @ q
-        w_dot = known.phi @ q_dot + self.speed * (known.dphi_dx @ q)
-        top = jnp.einsum("vad,svd->sva", self.contact_map, zz)
-        delta = top[0] - w + known.road
-        delta_dot = top[1] - w_dot + known.road_rate
-        force = self.contact.limit(self.static_load + self.tyre_stiffness * delta
-                                   + self.tyre_damping * delta_dot)
-        force = jnp.where(self.mask, force, 0.0)
-        z_ddot = (jnp.einsum("vdf,vf->vd", self.suspension,
-                             jnp.concatenate([zz[0], zz[1]], axis=1))
-                  + jnp.einsum("vda,va->vd", self.load_in, force) + self.load_static)
-        f_tmd = (self.tmd_stiffness * (u - self.tmd_phi @ q)
-                 + self.tmd_damping * (u_dot - self.tmd_phi @ q_dot))
-        modal_force = jnp.einsum("vam,va->m", known.phi, force) + self.tmd_phi.T @ f_tmd
-        q_ddot = modal_force / self.modal_mass - self.two_zeta_omega * q_dot - self.omega2 * q
-        u_ddot = -f_tmd / self.tmd_mass
-        return jnp.concatenate([q_dot, q_ddot, zz[1].ravel(), z_ddot.ravel(), u_dot, u_ddot])

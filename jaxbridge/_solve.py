@@ -135,16 +135,22 @@ class SolverSettings(eqx.Module):
         n = self.for_bridge(bridge).dynamic_modes
         return float(np.max(freqs if n is None else freqs[:n]))
 
-    def rk4_steps(self, bridge: AbstractModalBridge, t_end) -> int:
-        if self.n_steps is not None:
+    def rk4_steps(self, bridge: AbstractModalBridge, t_end):
+        """RK4 steps over [0, t_end]: `n_steps`, else `steps_per_period` per period of the
+        highest dynamic mode, rounded up to a multiple of `n_save - 1` (so that every saved
+        time is a step). An int for one t_end; a float array for an array of them."""
+        if self.n_steps is not None and np.ndim(t_end) == 0:
             return self.n_steps
         if not _checks.is_concrete(t_end):
             raise ValueError("with a traced t_end, give SolverSettings(n_steps=...) for rk4")
-        n = math.ceil(float(t_end) * self.highest_dynamic_frequency(bridge)
-                      * self.steps_per_period)
-        # A multiple of the save intervals puts every saved time on a step.
-        intervals = self.n_save - 1
-        return max(intervals, math.ceil(n / intervals) * intervals)
+        t = np.asarray(t_end, float)
+        if self.n_steps is not None:
+            n = np.full(t.shape, float(self.n_steps))
+        else:
+            intervals = self.n_save - 1
+            n = np.ceil(t * self.highest_dynamic_frequency(bridge) * self.steps_per_period)
+            n = np.maximum(intervals, np.ceil(n / intervals) * intervals)
+        return int(n) if n.ndim == 0 else n
 
 
 _TRACES = {"count": 0}

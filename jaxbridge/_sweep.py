@@ -306,15 +306,6 @@ def _crossing_times(fleet, span, speed, start):
     return np.max(np.where(mask, exit_t, -np.inf), axis=(1, 2))
 
 
-def _rk4_steps(settings, bridge, t_end):
-    """The per-passage RK4 step counts `SolverSettings.rk4_steps` gives, vectorised."""
-    if settings.n_steps is not None:
-        return np.full(t_end.shape, float(settings.n_steps))
-    n = np.ceil(t_end * settings.highest_dynamic_frequency(bridge) * settings.steps_per_period)
-    intervals = settings.n_save - 1
-    return np.maximum(intervals, np.ceil(n / intervals) * intervals)
-
-
 def _points(points, bridge):
     if points is None:
         return np.array([[float(bridge.span) / 2, 0.0]])
@@ -383,7 +374,7 @@ def plan_sweep(template: CoupledSystem, *, speeds, settings: SolverSettings, roa
                          "for every passage")
     params = {"speed": speed, "start": start, "t_end": t_end, "key": keys[i_sample]}
     if settings.fixed_step:
-        n_steps = _rk4_steps(settings, template.bridge, t_end)
+        n_steps = settings.rk4_steps(template.bridge, t_end)
         budget = step_budget(settings.max_steps)
         if np.max(n_steps) >= budget:
             raise ValueError(

@@ -14,7 +14,7 @@ import pytest
 from jax.flatten_util import ravel_pytree
 
 import jaxbridge as jb
-from jaxbridge._rk4 import FlatField, interval_bound
+from jaxbridge._rk4 import interval_bound
 from jaxbridge._road import FaultingStep
 from jaxbridge._solve import crossing_time
 
@@ -35,19 +35,19 @@ def deck_case():
     return deck, system, crossing_time(system) + 0.3
 
 
-def test_flat_field_equals_vector_field(deck_case):
-    """The matrix form used by the RK4 loop gives `CoupledSystem.vector_field` to 1e-13 of its
-    largest entry, at random states and several times (wheels on and off the deck)."""
+def test_vector_field_with_known_motion_ahead(deck_case):
+    """What the RK4 loop evaluates: `vector_field` with the known motion evaluated ahead along
+    the wheel lines (`mode_tracks`) equals `vector_field` evaluating it itself, to 1e-13 of
+    its largest entry, at random states and several times (wheels on and off the deck)."""
     _, system, _ = deck_case
     y0 = system.initial_state()
     flat0, unravel = ravel_pytree(y0)
-    field = FlatField.from_system(system)
     rng = np.random.default_rng(0)
     tracks = system.mode_tracks()
     for t in (0.0, 0.2, 0.45, 0.7):
         y = unravel(jnp.asarray(flat0 + rng.normal(size=flat0.shape) * 1e-3))
         ref = ravel_pytree(system.vector_field(t, y))[0]
-        got = field(ravel_pytree(y)[0], system.known_motion(t, tracks))
+        got = ravel_pytree(system.vector_field(t, y, system.known_motion(t, tracks)))[0]
         assert float(jnp.max(jnp.abs(got - ref))) < 1e-13 * float(jnp.max(jnp.abs(ref)))
 
 

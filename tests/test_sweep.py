@@ -228,7 +228,7 @@ def test_rk4_step_counts_per_passage():
     duration (a multiple of the save intervals)."""
     settings = jb.SolverSettings("rk4", n_save=101)
     t_end = np.array([0.9, 1.7, 3.3])
-    got = _sweep._rk4_steps(settings, beam(), t_end)
+    got = settings.rk4_steps(beam(), t_end)
     assert got.tolist() == [settings.rk4_steps(beam(), t) for t in t_end]
 
 
