@@ -70,7 +70,7 @@ def timed_passage(system, t_end, settings, repeats):
     """(compile s, best run s, Result) of `solve_system` with `settings`."""
     # Under jit the bridge's frequencies are traced: resolve the cutoff and the steps first.
     settings = settings.for_bridge(system.bridge)
-    n_steps = settings.rk4_steps(system.bridge, t_end) if settings.fixed_step else None
+    n_steps = settings.rk4_steps(system, t_end) if settings.fixed_step else None
     fn = eqx.filter_jit(lambda s: jb.solve_system(s, t_end, settings, n_steps=n_steps))
     t0 = time.perf_counter()
     res = jax.block_until_ready(fn(system))

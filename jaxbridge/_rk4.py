@@ -18,6 +18,12 @@ motion at its `2 m_bound + 1` stage times t0 + j h / 2, then takes its steps:
   2.8x without.
 - `reverse=False`: a `lax.fori_loop` with the traced count `m`, which takes exactly `m` steps
   (under `vmap`, the largest `m` of the batch); forward mode only.
+
+`exponential=True` takes Cox-Matthews ETDRK4 steps instead (`_exponential`): each bridge mode's
+free vibration exactly, the forces and the vehicles by the same four stages at the same times
+(for L = 0 the step is classical RK4). On the flat state a mode's 2x2 matrix acts as
+`d0 * y + d1 * y[swap]`, where `swap` exchanges each q_n with its q_dot_n: one fused
+elementwise operation per combination, as for RK4.
 """
 
 import math
@@ -26,6 +32,7 @@ import jax
 import jax.numpy as jnp
 from jax.flatten_util import ravel_pytree
 
+from ._exponential import etd_coefficients, modal_generators
 from ._state import State
 from ._system import CoupledSystem
 
@@ -42,9 +49,9 @@ def interval_bound(m: int) -> int:
 
 
 def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: int,
-              reverse: bool) -> State:
+              reverse: bool, exponential: bool = False) -> State:
     """The states at the `n_save` times linspace(0, t_end, n_save), from `m` (traced, <=
-    `m_bound`) RK4 steps per save interval."""
+    `m_bound`) RK4 (or, `exponential`, ETDRK4) steps per save interval."""
     n_intervals = n_save - 1
     m = jnp.asarray(m, float)
     h = t_end / (n_intervals * m)
@@ -52,29 +59,79 @@ def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: 
     tracks = system.mode_tracks()
     flat0, unravel = ravel_pytree(y0)
 
-    def field(y, known):  # on the flat state vector: one array op per RK4 combination
-        return ravel_pytree(system.vector_field(None, unravel(y), known))[0]
+    if exponential:
+        step = _etd_step(system, y0, h, unravel)
+    else:
+        def field(y, known):  # on the flat state vector: one array op per RK4 combination
+            return ravel_pytree(system.vector_field(None, unravel(y), known))[0]
 
-    def rk4_step(y, known, j):
+        def step(y, k_start, k_mid, k_end):
+            k1 = field(y, k_start)
+            k2 = field(y + (h / 2) * k1, k_mid)
+            k3 = field(y + (h / 2) * k2, k_mid)
+            k4 = field(y + h * k3, k_end)
+            return y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def step_j(y, known, j):
         at = lambda i: jax.tree.map(lambda a: a[i], known)  # noqa: E731
-        k_mid = at(2 * j + 1)
-        k1 = field(y, at(2 * j))
-        k2 = field(y + (h / 2) * k1, k_mid)
-        k3 = field(y + (h / 2) * k2, k_mid)
-        k4 = field(y + h * k3, at(2 * j + 2))
-        return y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+        return step(y, at(2 * j), at(2 * j + 1), at(2 * j + 2))
 
     def interval(y, i):
         t0 = i * m * h
         known = jax.vmap(lambda t: system.known_motion(t, tracks))(t0 + half * h)
         if reverse:
             def body(y, j):
-                return jnp.where(j < m, rk4_step(y, known, j), y), None
+                return jnp.where(j < m, step_j(y, known, j), y), None
 
             y, _ = jax.lax.scan(body, y, jnp.arange(m_bound))
         else:
-            y = jax.lax.fori_loop(0, m.astype(int), lambda j, y: rk4_step(y, known, j), y)
+            y = jax.lax.fori_loop(0, m.astype(int), lambda j, y: step_j(y, known, j), y)
         return y, y
 
     _, ys = jax.lax.scan(interval, flat0, jnp.arange(n_intervals, dtype=float))
     return jax.vmap(unravel)(jnp.concatenate([flat0[None], ys]))
+
+
+def _etd_step(system: CoupledSystem, y0: State, h, unravel):
+    """One Cox-Matthews ETDRK4 step on the flat state vector, (y, known motion at the step's
+    start, middle and end) -> y after h."""
+    bridge = system.bridge
+    coefficients = etd_coefficients(
+        modal_generators(bridge.angular_frequencies, bridge.damping_ratios), h)
+
+    def flat(q, q_dot, rest):
+        return ravel_pytree(State(q=q, q_dot=q_dot, z=jnp.full_like(y0.z, rest),
+                                  z_dot=jnp.full_like(y0.z_dot, rest),
+                                  u=jnp.full_like(y0.u, rest),
+                                  u_dot=jnp.full_like(y0.u_dot, rest)))[0]
+
+    # Row n of a mode's matrix C acts on (q_n, q_dot_n): q' = C00 q + C01 q_dot,
+    # q_dot' = C11 q_dot + C10 q; elsewhere C is the scalar of L = 0.
+    half, half_forcing, full, weight_1, weight_23, weight_4 = (
+        (flat(c[:, 0, 0], c[:, 1, 1], scalar), flat(c[:, 0, 1], c[:, 1, 0], 0.0))
+        for c, scalar in coefficients)
+    # Where each entry sits in the flat vector; swap exchanges q_n and q_dot_n.
+    where = unravel(jnp.arange(sum(a.size for a in jax.tree.leaves(y0)), dtype=float))
+    swap = ravel_pytree(State(q=where.q_dot, q_dot=where.q, z=where.z, z_dot=where.z_dot,
+                              u=where.u, u_dot=where.u_dot))[0].astype(int)
+
+    def apply(c, y):
+        return c[0] * y + c[1] * y[swap]
+
+    def forcing(y, known):
+        return ravel_pytree(system.forcing_field(None, unravel(y), known))[0]
+
+    def step(y, k_start, k_mid, k_end):
+        n1 = forcing(y, k_start)
+        y_half = apply(half, y)
+        a = y_half + apply(half_forcing, n1)
+        n2 = forcing(a, k_mid)
+        b = y_half + apply(half_forcing, n2)
+        n3 = forcing(b, k_mid)
+        c = apply(half, a) + apply(half_forcing, 2 * n3 - n1)
+        n4 = forcing(c, k_end)
+        return (apply(full, y) + apply(weight_1, n1) + apply(weight_23, n2 + n3)
+                + apply(weight_4, n4))
+
+    return step
+

@@ -9,6 +9,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jaxtyping import Array, Float
 
 from . import _checks
 from ._bridge import AbstractModalBridge, ModeSelection
@@ -20,7 +21,8 @@ from ._road import AbstractRoad, SmoothRoad
 from ._system import CoupledSystem
 from ._tmd import TMDSet
 
-SOLVERS = ("tsit5", "rk4", "rk4-diffrax")
+SOLVERS = ("tsit5", "rk4", "etdrk4", "rk4-diffrax")
+OWN_LOOPS = ("rk4", "etdrk4")  # jaxbridge's fixed-step loops over the known motion (_rk4)
 ADJOINTS = ("checkpoint", "forward")
 
 
@@ -47,19 +49,24 @@ class SolverSettings(eqx.Module):
     **Arguments:**
     - `solver`: "tsit5" (diffrax, adaptive, the default for single passages), "rk4" (fixed
       step, jaxbridge's own loop over the known motion evaluated ahead: the default for sweeps
-      and gradients, fastest and with finite-difference checks exact to ~1e-7) or
-      "rk4-diffrax" (the same steps through diffrax, kept as a cross-check).
+      and gradients, with finite-difference checks exact to ~1e-7), "etdrk4" (the same loop
+      with exponential steps, Cox-Matthews ETDRK4: each deck mode's free vibration exact, so
+      the step is set by the vehicles, the TMDs and the moving load, not by the stiffest mode;
+      every mode can stay dynamic) or "rk4-diffrax" (RK4 through diffrax, kept as a
+      cross-check).
     - `n_save`: number of equally spaced saved times over [0, t_end].
-    - `n_steps`: RK4 steps over [0, t_end] (None: from `steps_per_period`). "rk4" rounds it
-      up to a multiple of `n_save - 1`, so that every saved time is a step.
-    - `steps_per_period`: RK4 steps per period of the highest mode (default 20), used when
-      `n_steps` is None; needs concrete (untraced) t_end.
+    - `n_steps`: fixed steps over [0, t_end] (None: from `steps_per_period`). "rk4" and
+      "etdrk4" round it up to a multiple of `n_save - 1`, so that every saved time is a step.
+    - `steps_per_period`: fixed steps per period of `step_frequency` (default 20): the highest
+      dynamic mode for RK4; for "etdrk4" the highest of the vehicles' own frequencies (on a
+      rigid road), the TMDs' and the load's passing frequency. Used when `n_steps` is None;
+      needs concrete (untraced) t_end.
     - `rtol`, `atol`: Tsit5 tolerances (atol in metres of modal coordinate).
     - `max_steps`: Tsit5 step budget.
-    - `adjoint`: "checkpoint" (reverse mode: diffrax's RecursiveCheckpointAdjoint; "rk4" keeps
-      every step's residuals instead, a few KB a step) or "forward" (forward mode only,
-      cheaper for a few parameters; "rk4" then takes exactly its step count even when it is
-      traced).
+    - `adjoint`: "checkpoint" (reverse mode: diffrax's RecursiveCheckpointAdjoint; "rk4" and
+      "etdrk4" keep every step's residuals instead, a few KB a step) or "forward" (forward
+      mode only, cheaper for a few parameters; "rk4" and "etdrk4" then take exactly their
+      step count even when it is traced).
     - `dynamic_modes`: integrate only the lowest this many modes dynamically; the bridge's
       remaining modes respond quasi-statically to the contact and TMD forces at each saved time
       (a residual-flexibility correction of the deflection). The explicit step is then set by
@@ -135,22 +142,68 @@ class SolverSettings(eqx.Module):
         n = self.for_bridge(bridge).dynamic_modes
         return float(np.max(freqs if n is None else freqs[:n]))
 
-    def rk4_steps(self, bridge: AbstractModalBridge, t_end):
-        """RK4 steps over [0, t_end]: `n_steps`, else `steps_per_period` per period of the
-        highest dynamic mode, rounded up to a multiple of `n_save - 1` (so that every saved
-        time is a step). An int for one t_end; a float array for an array of them."""
+    def step_frequency(self, model, speed=None, tmd_frequency=None):
+        """[Hz] the frequency whose period `steps_per_period` divides.
+
+        RK4: the highest dynamic mode of `model` (a bridge or a `CoupledSystem`). ETDRK4
+        (`model` must be the `CoupledSystem`): the highest of the vehicles' natural
+        frequencies on a rigid road, the TMDs' (and `tmd_frequency`, e.g. a sweep's designs),
+        and the rate v k / 2 pi at which the fastest wheel (`speed` [m/s], scalar or array;
+        default the fleet's) runs through the dynamic modes, k = max |d phi/dx| / max |phi|
+        along the wheel lines (n pi / L for a beam's mode n). An array for an array `speed`."""
+        if self.solver != "etdrk4":
+            bridge = model.bridge if isinstance(model, CoupledSystem) else model
+            return self.highest_dynamic_frequency(bridge)
+        if not isinstance(model, CoupledSystem):
+            raise ValueError("etdrk4 sets its step by the vehicles and TMDs: give the "
+                             "CoupledSystem (build_system(...)), not the bridge, or n_steps")
+        fleet, tmds = model.fleet, model.tmds
+        if not _checks.is_concrete((fleet.mass_inverse, fleet.stiffness, tmds.frequency)):
+            raise ValueError("etdrk4's step needs the vehicles and TMDs outside jit: give "
+                             "SolverSettings(n_steps=...)")
+        rates = [0.0]
+        if fleet.n_vehicles:
+            m_inv_k = np.asarray(fleet.mass_inverse) @ np.asarray(fleet.stiffness_on_rigid_road())
+            rates.append(float(np.sqrt(np.max(np.abs(np.linalg.eigvals(m_inv_k)))) / (2 * np.pi)))
+        for f in (np.asarray(tmds.frequency)[np.asarray(tmds.mask)],
+                  np.ravel(np.asarray([] if tmd_frequency is None else tmd_frequency, float))):
+            rates.append(float(np.max(f, initial=0.0)))
+        n_dynamic = self.for_bridge(model.bridge).dynamic_modes or model.bridge.n_modes
+        y = np.unique(np.asarray(fleet.contact_y())[np.asarray(fleet.contact_mask)])
+        wavenumber = float(np.max(_wavenumbers(model.bridge, jnp.asarray(y))[:n_dynamic],
+                                  initial=0.0)) if y.size else 0.0
+        v = np.max(np.asarray(fleet.speed)) if speed is None else np.asarray(speed, float)
+        return np.maximum(max(rates), v * wavenumber / (2 * np.pi))
+
+    def rk4_steps(self, model, t_end, speed=None, tmd_frequency=None):
+        """Fixed steps over [0, t_end]: `n_steps`, else `steps_per_period` per period of
+        `step_frequency(model, speed, tmd_frequency)`, rounded up to a multiple of
+        `n_save - 1` (so that every saved time is a step). An int for one t_end; a float
+        array for an array of them (or of speeds)."""
         if self.n_steps is not None and np.ndim(t_end) == 0:
             return self.n_steps
         if not _checks.is_concrete(t_end):
-            raise ValueError("with a traced t_end, give SolverSettings(n_steps=...) for rk4")
+            raise ValueError("with a traced t_end, give SolverSettings(n_steps=...) for fixed "
+                             "steps")
         t = np.asarray(t_end, float)
         if self.n_steps is not None:
             n = np.full(t.shape, float(self.n_steps))
         else:
             intervals = self.n_save - 1
-            n = np.ceil(t * self.highest_dynamic_frequency(bridge) * self.steps_per_period)
+            frequency = self.step_frequency(model, speed, tmd_frequency)
+            n = np.ceil(t * frequency * self.steps_per_period)
             n = np.maximum(intervals, np.ceil(n / intervals) * intervals)
         return int(n) if n.ndim == 0 else n
+
+
+@eqx.filter_jit
+def _wavenumbers(bridge: AbstractModalBridge, y) -> Float[Array, " modes"]:
+    """[1/m] each mode's largest longitudinal wavenumber max |d phi/dx| / max |phi| along the
+    lines y (sampled at 401 points of the span)."""
+    x = jnp.linspace(0.0, 1.0, 401) * bridge.span
+    shapes, slopes = jax.vmap(jax.vmap(bridge.mode_shapes_and_slopes, (0, None)), (None, 0))(
+        x, y)
+    return jnp.max(jnp.abs(slopes), axis=(0, 1)) / jnp.max(jnp.abs(shapes), axis=(0, 1))
 
 
 _TRACES = {"count": 0}
@@ -181,13 +234,13 @@ def solve_system(system: CoupledSystem, t_end, settings: SolverSettings, n_steps
     bound = 0
     if settings.fixed_step:
         if n_steps is None:
-            n_steps = settings.rk4_steps(system.bridge, t_end)
+            n_steps = settings.rk4_steps(system, t_end)
         if _checks.is_concrete(n_steps):
             most = int(np.max(np.asarray(n_steps)))
         else:
             most = settings.max_steps if max_n_steps is None else int(max_n_steps)
         intervals = settings.n_save - 1
-        if settings.solver == "rk4":
+        if settings.solver in OWN_LOOPS:
             bound = interval_bound(math.ceil(most / intervals))
             n_steps = jnp.ceil(jnp.asarray(n_steps, float) / intervals)  # steps per interval
         else:
@@ -201,14 +254,15 @@ def solve_system(system: CoupledSystem, t_end, settings: SolverSettings, n_steps
 def _integrate(system, y0, ts, settings, n_steps, bound, throw):
     """(states at ts, accepted steps, success) by the chosen solver."""
     t_end = ts[-1]
-    if settings.solver == "rk4":
+    if settings.solver in OWN_LOOPS:
         ys = solve_rk4(system, y0, t_end, settings.n_save, n_steps, bound,
-                       reverse=settings.adjoint == "checkpoint")
+                       reverse=settings.adjoint == "checkpoint",
+                       exponential=settings.solver == "etdrk4")
         success = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree.leaves(ys)]))
         if throw:
-            ys = eqx.error_if(ys, ~success, "the RK4 solution is not finite: the step is too "
-                              "long for the highest dynamic mode (raise steps_per_period or "
-                              "n_steps, or lower dynamic_modes)")
+            ys = eqx.error_if(ys, ~success, f"the {settings.solver} solution is not finite: "
+                              "the step is too long (raise steps_per_period or n_steps, or "
+                              "lower dynamic_modes)")
         return ys, (n_steps * (settings.n_save - 1)).astype(int), success
     adjoint = dfx.ForwardMode() if settings.adjoint == "forward" else (
         dfx.RecursiveCheckpointAdjoint())
@@ -337,7 +391,7 @@ def simulate(bridge, vehicles, speed=None, tmds=(), road=None, t_end=None, solve
     - `tmds`: a list of `TMD`s (or a `TMDSet`).
     - `road`: a road profile (default smooth).
     - `t_end`: end time [s] (default: until the last axle leaves the span plus `free_vibration`).
-    - `solver`: "tsit5", "rk4" or "rk4-diffrax" (or give `settings`).
+    - `solver`: "tsit5", "rk4", "etdrk4" or "rk4-diffrax" (or give `settings`).
     - `contact`: the contact law (default `Contact("hard")`: wheels may lift off).
     - `solver_options`: passed to `SolverSettings` (n_save, n_steps, rtol, atol, ...).
 

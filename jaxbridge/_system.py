@@ -126,16 +126,26 @@ class CoupledSystem(eqx.Module):
         return State(q=state.q_dot, q_dot=q_ddot, z=state.z_dot, z_dot=z_ddot, u=state.u_dot,
                      u_dot=u_ddot)
 
-    def accelerations(self, t, state: State, known: KnownMotion | None = None):
-        """(q_ddot, z_ddot, u_ddot) from the equations of motion."""
+    def forcing_field(self, t, state: State, known: KnownMotion | None = None) -> State:
+        """dy/dt less each bridge mode's free vibration $L_n (q_n, \\dot q_n)$: what an
+        exponential integrator leaves to its stages (q: 0; q_dot: modal force / modal mass)."""
+        q_ddot, z_ddot, u_ddot = self.accelerations(t, state, known, free_modes=False)
+        return State(q=jnp.zeros_like(state.q), q_dot=q_ddot, z=state.z_dot, z_dot=z_ddot,
+                     u=state.u_dot, u_dot=u_ddot)
+
+    def accelerations(self, t, state: State, known: KnownMotion | None = None,
+                      free_modes: bool = True):
+        """(q_ddot, z_ddot, u_ddot) from the equations of motion; with `free_modes=False` the
+        bridge's q_ddot leaves out the modes' own damping and stiffness terms."""
         bridge, fleet, tmds = self.bridge, self.fleet, self.tmds
         known = self.known_motion(t) if known is None else known
         kin = self.contacts(t, state, known)
         f_tmd = self.tmd_force(state, known.tmd_phi)
         modal_force = jnp.einsum("vam,va->m", kin.phi, kin.force) + known.tmd_phi.T @ f_tmd
-        omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
-        q_ddot = modal_force / bridge.modal_masses - 2 * zeta * omega * state.q_dot - (
-            omega**2 * state.q)
+        q_ddot = modal_force / bridge.modal_masses
+        if free_modes:
+            omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
+            q_ddot = q_ddot - 2 * zeta * omega * state.q_dot - omega**2 * state.q
         vehicle_load = jnp.where(fleet.contact_mask, fleet.static_load - kin.force, 0.0)
         generalised = (
             -jnp.einsum("vde,ve->vd", fleet.stiffness, state.z)

@@ -99,19 +99,21 @@ def test_rk4_loop_matches_diffrax_rk4(rk4_results, dynamic):
             assert np.abs(a - b).max() <= 1e-11 * np.abs(b).max(), (adjoint, name)
 
 
-def test_rk4_gradient_reverse_equals_forward_mode_and_fd(deck_case):
-    """d(smooth peak deflection)/d(TMD frequency, damping) through the RK4 loop: reverse mode
-    (every step's residuals kept) and forward mode agree to 1e-10, and match central finite
-    differences (h = 1e-4 relative) to 1e-5."""
+@pytest.mark.parametrize("solver", ["rk4", "etdrk4"])
+def test_rk4_gradient_reverse_equals_forward_mode_and_fd(deck_case, solver):
+    """d(smooth peak deflection)/d(TMD frequency, damping) through the RK4 loop and its
+    exponential variant: reverse mode (every step's residuals kept) and forward mode agree to
+    1e-10, and match central finite differences (h = 1e-4 relative) to 1e-5."""
     deck, system, t_end = deck_case
-    n_steps = jb.SolverSettings("rk4", n_save=201, steps_per_period=16).rk4_steps(deck, t_end)
+    n_steps = jb.SolverSettings(solver, n_save=201, steps_per_period=16).rk4_steps(
+        system, t_end)
 
     def peak(p, adjoint):
         tmds = system.tmds
         tmds = eqx.tree_at(lambda t: (t.frequency, t.damping_ratio), tmds,
                            (tmds.frequency.at[0].set(p[0]), tmds.damping_ratio.at[0].set(p[1])))
         s = eqx.tree_at(lambda s: s.tmds, system, tmds)
-        settings = jb.SolverSettings("rk4", n_save=201, adjoint=adjoint)
+        settings = jb.SolverSettings(solver, n_save=201, adjoint=adjoint)
         res = jb.solve_system(s, t_end, settings, n_steps=n_steps)
         return jb.smooth_max(res.deflection(4.0, 0.0), 1e-5)
 
@@ -167,3 +169,24 @@ def test_rk4_blow_up_is_reported(deck_case):
     assert not bool(res.success)
     with pytest.raises(Exception, match="steps_per_period"):
         jax.block_until_ready(jb.solve_system(system, t_end * 80, settings).q)
+
+
+def test_etdrk4_on_the_deck_against_a_converged_reference(deck_case):
+    """The deck case (faulting step, ISO road, tyre separation) against Tsit5 at rtol 1e-10:
+    ETDRK4 at its own step rule (16 steps per period of the truck's highest frequency: 400
+    steps) is within 1e-3 of the peak over the mid-span deflection history and 2e-3 in the
+    peak mid-span acceleration (measured 4.3e-4 and 3.3e-4; RK4 at 16 steps per period of the
+    highest deck mode takes 1800 steps for 2.1e-5 and 1.5e-4), and takes under a quarter of
+    RK4's steps."""
+    deck, system, t_end = deck_case
+    ref = jb.solve_system(system, t_end, jb.SolverSettings(n_save=201, rtol=1e-10, atol=1e-13))
+    w_ref, a_ref = (np.asarray(f(4.0, 0.0)) for f in (ref.deflection, ref.acceleration))
+    errors = {}
+    for solver in ("etdrk4", "rk4"):
+        res = jb.solve_system(system, t_end, jb.SolverSettings(solver, n_save=201,
+                                                               steps_per_period=16))
+        w, a = np.asarray(res.deflection(4.0, 0.0)), np.asarray(res.acceleration(4.0, 0.0))
+        errors[solver] = (int(res.num_steps), np.abs(w - w_ref).max() / w_ref.max(),
+                          abs(np.abs(a).max() / np.abs(a_ref).max() - 1))
+    assert errors["etdrk4"][1] < 1e-3 and errors["etdrk4"][2] < 2e-3
+    assert errors["etdrk4"][0] < errors["rk4"][0] / 4
