@@ -5,14 +5,17 @@ paper's tuning) at mid-span, 20 deck modes.
     python benchmarks/paper_case.py --quick   # < 4 min on 2 CPU cores
     python benchmarks/paper_case.py           # more rows in the accuracy table, more repeats
 
-Measures, per bridge: compile time; one passage with the default fast settings (jaxbridge's
-own RK4 over the known motion, 12 steps per period of the highest dynamic mode, modes up to
-50 Hz dynamic and the rest quasi-static) and with diffrax (RK4 with the same steps, Tsit5);
-the same model in NumPy/SciPy (`solve_ivp` RK45 and a NumPy RK4 loop with the same steps); a
-256-speed sweep on one device and on two host devices; the gradient of a smooth peak with
-respect to TMD frequency and damping (reverse and forward mode) over the forward cost; and
-accuracy against cost (dynamic modes by cutoff, steps per period, solver) against a converged
-reference (Tsit5 at rtol 1e-10, every mode dynamic).
+Measures, per bridge: compile time; one passage with the fast settings (jaxbridge's
+exponential RK4 loop, `etdrk4`: every one of the 20 deck modes dynamic and its free vibration
+exact, 12 steps per period of the trucks' highest frequency), with jaxbridge's plain RK4 loop
+(modes up to 50 Hz dynamic, the rest quasi-static, 12 steps per period of the highest dynamic
+mode) and with diffrax (RK4 with those steps, Tsit5); the same model in NumPy/SciPy
+(`solve_ivp` RK45 on all 20 modes and on the modes up to 50 Hz; NumPy loops of RK4 and ETDRK4
+with jaxbridge's steps, as a check of the same equations); a 256-speed sweep on one device and
+on two host devices; the gradient of a smooth peak with respect to TMD frequency and damping
+(reverse and forward mode) over the forward cost; and accuracy against cost (solver, dynamic
+modes by cutoff, steps per period) against a converged reference (Tsit5 at rtol 1e-10, every
+mode dynamic).
 
 Writes the key "paper_case" of `benchmarks/results.json` and the table between the
 paper-case markers of `benchmarks/README.md`.
@@ -37,6 +40,7 @@ import numpy as np
 from passage import best_of  # benchmarks/passage.py
 from run import machine, versions  # benchmarks/run.py
 from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 import jaxbridge as jb
 from jaxbridge import _paper, _sweep, presets
@@ -49,7 +53,12 @@ SPEED = 20.0
 FREE = 1.0  # [s] after the last axle leaves
 N_SAVE = 501
 SPEED_RANGE = (10.0, 35.0)
-FAST = dict(solver="rk4", n_save=N_SAVE, steps_per_period=12.0, dynamic_cutoff=50.0)
+# The fast settings: exponential steps (every deck mode's free vibration exact), all 20 modes
+# dynamic, 12 steps per period of the trucks' highest frequency (14.7 Hz).
+FAST = dict(solver="etdrk4", n_save=N_SAVE, steps_per_period=12.0)
+# The fastest plain RK4 of the previous benchmark: modes up to 50 Hz dynamic, the rest
+# quasi-static, 12 steps per period of the highest dynamic mode.
+RK4_FAST = dict(solver="rk4", n_save=N_SAVE, steps_per_period=12.0, dynamic_cutoff=50.0)
 REFERENCE = dict(solver="tsit5", n_save=N_SAVE, rtol=1e-10, atol=1e-13, max_steps=400_000)
 
 
@@ -183,9 +192,59 @@ class NumpyModel:
         zdd = np.einsum("vde,ve->vd", self.m_inv, gen)
         return np.concatenate([qd, qdd, zd.ravel(), zdd.ravel(), ud, -f_t / self.mT])
 
+    def free(self, y):
+        """The deck modes' own terms of rhs: L (q, q_dot) = (q_dot, -2 zeta omega q_dot -
+        omega^2 q), zero for the trucks and the TMD."""
+        nm = self.nm
+        out = np.zeros_like(y)
+        out[:nm] = y[nm:2 * nm]
+        out[nm:2 * nm] = -2 * self.zeta * self.omega * y[nm:2 * nm] - self.omega**2 * y[:nm]
+        return out
+
+    def etd_matrices(self, h):
+        """Cox-Matthews ETDRK4's six matrices for step h, from SciPy's expm of the augmented
+        matrix of L (phi-functions; Saad 1992), as dense matrices on the whole state."""
+        n = self.y0.size
+        generator = np.zeros((n, n))
+        nm = self.nm
+        generator[np.arange(nm), nm + np.arange(nm)] = 1.0
+        generator[nm + np.arange(nm), np.arange(nm)] = -self.omega**2
+        generator[nm + np.arange(nm), nm + np.arange(nm)] = -2 * self.zeta * self.omega
+
+        def phis(tau):
+            big = np.zeros((4 * n, 4 * n))
+            big[:n, :n] = tau * generator
+            for k in range(3):
+                big[k * n:(k + 1) * n, (k + 1) * n:(k + 2) * n] = np.eye(n)
+            e = expm(big)
+            return [e[:n, k * n:(k + 1) * n] for k in range(4)]
+
+        p2, p = phis(h / 2), phis(h)
+        return (p2[0], h / 2 * p2[1], p[0], h * (p[1] - 3 * p[2] + 4 * p[3]),
+                2 * h * (p[2] - 2 * p[3]), h * (4 * p[3] - p[2]))
+
     def solve(self, t_end, method, n_steps=None, rtol=1e-6, atol=1e-9):
         """Modal coordinates q (n_save, m) of the dynamic modes."""
         ts = np.linspace(0.0, t_end, N_SAVE)
+        if method == "etdrk4":
+            h, every = t_end / n_steps, n_steps // (N_SAVE - 1)
+            half, half_forcing, full, w1, w23, w4 = self.etd_matrices(h)
+            forcing = lambda t, y: self.rhs(t, y) - self.free(y)  # noqa: E731
+            y, out = self.y0.copy(), [self.y0]
+            for i in range(n_steps):
+                t = i * h
+                n1 = forcing(t, y)
+                y_half = half @ y
+                a = y_half + half_forcing @ n1
+                n2 = forcing(t + h / 2, a)
+                b = y_half + half_forcing @ n2
+                n3 = forcing(t + h / 2, b)
+                c = half @ a + half_forcing @ (2 * n3 - n1)
+                n4 = forcing(t + h, c)
+                y = full @ y + w1 @ n1 + w23 @ (n2 + n3) + w4 @ n4
+                if (i + 1) % every == 0:
+                    out.append(y)
+            return np.array(out)[:, :self.nm]
         if method == "rk4":
             h, every = t_end / n_steps, n_steps // (N_SAVE - 1)
             y, out = self.y0.copy(), [self.y0]
@@ -216,10 +275,12 @@ def bench_bridge(name, quick, repeats):
                             flush=True)
     bridge, system, t_end = paper_system(name)
     out = {"t_end_s": t_end, "frequencies_hz": np.asarray(bridge.frequencies).round(2).tolist()}
-    fast = jb.SolverSettings(**FAST)
-    n_dyn = fast.for_bridge(bridge).dynamic_modes
-    n_steps = fast.rk4_steps(bridge, t_end)
-    out.update(dynamic_modes=n_dyn, rk4_steps=n_steps)
+    fast, rk4 = jb.SolverSettings(**FAST), jb.SolverSettings(**RK4_FAST)
+    n_rk4 = rk4.for_bridge(bridge).dynamic_modes
+    n_steps, rk4_steps = fast.rk4_steps(system, t_end), rk4.rk4_steps(bridge, t_end)
+    out.update(dynamic_modes=bridge.n_modes, steps=n_steps,
+               step_frequency_hz=float(fast.step_frequency(system)),
+               rk4_dynamic_modes=n_rk4, rk4_steps=rk4_steps)
 
     _, ref_s, ref_res = timed_passage(system, t_end, jb.SolverSettings(**REFERENCE), 1)
     ref = measures(ref_res, bridge)
@@ -228,45 +289,56 @@ def bench_bridge(name, quick, repeats):
                         "peak_acceleration_m_s2": float(np.abs(ref[1]).max())}
     log(f"reference {ref_s:.1f} s, peak {1e3 * ref[0].max():.4f} mm")
 
-    rows = {}
+    rows, results = {}, {}
     for label, settings in (
-            ("rk4", fast),
-            ("rk4-diffrax", jb.SolverSettings(**{**FAST, "solver": "rk4-diffrax"})),
+            ("etdrk4", fast), ("rk4", rk4),
+            ("rk4-diffrax", jb.SolverSettings(**{**RK4_FAST, "solver": "rk4-diffrax"})),
             ("tsit5", jb.SolverSettings("tsit5", n_save=N_SAVE, rtol=1e-6, atol=1e-9,
                                         dynamic_cutoff=50.0))):
-        compile_s, run_s, res = timed_passage(system, t_end, settings, repeats)
-        rows[label] = {"compile_s": compile_s, "run_s": run_s, "steps": int(res.num_steps),
-                       "errors": errors(res, bridge, ref)}
+        compile_s, run_s, results[label] = timed_passage(system, t_end, settings, repeats)
+        rows[label] = {"compile_s": compile_s, "run_s": run_s,
+                       "steps": int(results[label].num_steps),
+                       "errors": errors(results[label], bridge, ref)}
         log(f"{label:12s} compile {compile_s:5.2f} s run {run_s * 1e3:7.1f} ms "
-            f"({int(res.num_steps)} steps)")
+            f"({int(results[label].num_steps)} steps)")
     out["passage"] = rows
 
-    model = NumpyModel(system, n_dyn)
-    phi_mid = np.asarray(ModeSelection(bridge, tuple(range(n_dyn))).mode_shapes(
-        float(bridge.span) / 2, 0.0))
+    # The same model in NumPy/SciPy: all 20 modes dynamic (what etdrk4 integrates) and the
+    # modes up to 50 Hz (what the RK4 row integrates).
+    mid = float(bridge.span) / 2
     numpy_rows = {}
-    for label, kw in (("scipy_rk45", dict(method="RK45")),
-                      ("numpy_rk4", dict(method="rk4", n_steps=n_steps))):
-        t0 = time.perf_counter()
-        q = model.solve(t_end, **kw)
-        run_s = time.perf_counter() - t0
-        w = q @ phi_mid
-        numpy_rows[label] = {"run_s": run_s}
-        log(f"{label:12s} {run_s:.2f} s")
-        numpy_rows[label]["_w"] = w
-    # Same equations: jaxbridge's dynamic-mode deflection against NumPy's (same RK4 steps).
-    q_dyn = np.asarray(jb.solve_system(system, t_end, fast).q)[:, :n_dyn]
-    w_jax = q_dyn @ phi_mid
-    numpy_rows["max_difference_numpy_rk4_vs_jaxbridge_rk4"] = float(
-        np.max(np.abs(numpy_rows["numpy_rk4"].pop("_w") - w_jax)) / np.max(np.abs(w_jax)))
-    w_rk45 = numpy_rows["scipy_rk45"].pop("_w")
-    numpy_rows["max_difference_scipy_rk45_vs_jaxbridge_rk4"] = float(
-        np.max(np.abs(w_rk45 - w_jax)) / np.max(np.abs(w_jax)))
+    for n_dyn, runs in ((bridge.n_modes, (("scipy_rk45", dict(method="RK45")),
+                                          ("numpy_etdrk4", dict(method="etdrk4",
+                                                                n_steps=n_steps)))),
+                        (n_rk4, (("scipy_rk45_to_50hz", dict(method="RK45")),
+                                 ("numpy_rk4", dict(method="rk4", n_steps=rk4_steps))))):
+        model = NumpyModel(system, n_dyn)
+        phi_mid = np.asarray(ModeSelection(bridge, tuple(range(n_dyn))).mode_shapes(mid, 0.0))
+        for label, kw in runs:
+            t0 = time.perf_counter()
+            q = model.solve(t_end, **kw)
+            numpy_rows[label] = {"run_s": time.perf_counter() - t0, "dynamic_modes": n_dyn,
+                                 "_w": q @ phi_mid}
+            log(f"{label:18s} {numpy_rows[label]['run_s']:.2f} s")
+    # Same equations: jaxbridge's dynamic-mode deflection against NumPy's (same steps).
+    for label, ours, n_dyn in (("etdrk4", "numpy_etdrk4", bridge.n_modes),
+                               ("rk4", "numpy_rk4", n_rk4)):
+        phi_mid = np.asarray(ModeSelection(bridge, tuple(range(n_dyn))).mode_shapes(mid, 0.0))
+        w_jax = np.asarray(results[label].q)[:, :n_dyn] @ phi_mid
+        w_np = numpy_rows[ours].pop("_w")
+        numpy_rows[f"max_difference_{ours}_vs_jaxbridge_{label}"] = float(
+            np.max(np.abs(w_np - w_jax)) / np.max(np.abs(w_jax)))
+    for label in ("scipy_rk45", "scipy_rk45_to_50hz"):
+        numpy_rows[label].pop("_w")
     out["numpy_scipy"] = numpy_rows
-    out["scipy_ratio_passage"] = numpy_rows["scipy_rk45"]["run_s"] / rows["rk4"]["run_s"]
-    out["scipy_ratio_passage_over_tsit5"] = (numpy_rows["scipy_rk45"]["run_s"]
-                                             / rows["tsit5"]["run_s"])
+    scipy_s = numpy_rows["scipy_rk45"]["run_s"]
+    out["scipy_ratio_passage"] = scipy_s / rows["etdrk4"]["run_s"]
+    out["scipy_to_50hz_ratio_passage"] = (numpy_rows["scipy_rk45_to_50hz"]["run_s"]
+                                          / rows["etdrk4"]["run_s"])
+    out["scipy_ratio_passage_over_tsit5"] = scipy_s / rows["tsit5"]["run_s"]
     out["numpy_rk4_ratio_passage"] = numpy_rows["numpy_rk4"]["run_s"] / rows["rk4"]["run_s"]
+    out["numpy_etdrk4_ratio_passage"] = (numpy_rows["numpy_etdrk4"]["run_s"]
+                                         / rows["etdrk4"]["run_s"])
 
     out["gradient"] = bench_gradient(name, repeats, log)
     out["accuracy"] = bench_accuracy(system, bridge, t_end, ref, quick, log)
@@ -278,7 +350,7 @@ def bench_gradient(name, repeats, log):
     (checkpointed RK4) and forward mode (jacfwd), each over the forward cost."""
     bridge, system, t_end = paper_system(name)
     fast = jb.SolverSettings(**FAST).for_bridge(bridge)
-    n_steps = fast.rk4_steps(bridge, t_end)
+    n_steps = fast.rk4_steps(system, t_end)
     tmd = system.tmds
     mid = float(bridge.span) / 2
 
@@ -314,16 +386,18 @@ def bench_accuracy(system, bridge, t_end, ref, quick, log):
     """Errors and run time for dynamic-mode cutoffs, RK4 steps per period and Tsit5
     tolerances, against the reference."""
     if quick:
-        grid = [("rk4", c, spp) for c in (None, 50.0, 25.0) for spp in (8.0, 12.0, 20.0)]
+        grid = [("etdrk4", None, spp) for spp in (12.0, 20.0, 40.0)]
+        grid += [("rk4", c, spp) for c in (None, 50.0, 25.0) for spp in (8.0, 12.0, 20.0)]
         grid += [("tsit5", None, rtol) for rtol in (1e-5, 1e-7)]
     else:
-        grid = [("rk4", c, spp) for c in (None, 100.0, 50.0, 25.0, 15.0)
-                for spp in (6.0, 8.0, 12.0, 20.0, 40.0)]
+        grid = [("etdrk4", c, spp) for c in (None, 50.0) for spp in (8.0, 12.0, 20.0, 40.0)]
+        grid += [("rk4", c, spp) for c in (None, 100.0, 50.0, 25.0, 15.0)
+                 for spp in (6.0, 8.0, 12.0, 20.0, 40.0)]
         grid += [("tsit5", c, rtol) for c in (None, 50.0) for rtol in (1e-5, 1e-6, 1e-7, 1e-8)]
     rows = []
     for solver, cutoff, knob in grid:
-        if solver == "rk4":
-            settings = jb.SolverSettings("rk4", n_save=N_SAVE, steps_per_period=knob,
+        if solver != "tsit5":
+            settings = jb.SolverSettings(solver, n_save=N_SAVE, steps_per_period=knob,
                                          dynamic_cutoff=cutoff)
         else:
             settings = jb.SolverSettings("tsit5", n_save=N_SAVE, rtol=knob, atol=knob * 1e-3,
@@ -331,7 +405,7 @@ def bench_accuracy(system, bridge, t_end, ref, quick, log):
         _, run_s, res = timed_passage(system, t_end, settings, 3)
         n_dyn = settings.for_bridge(bridge).dynamic_modes or bridge.n_modes
         row = {"solver": solver, "dynamic_cutoff_hz": cutoff, "dynamic_modes": n_dyn,
-               ("steps_per_period" if solver == "rk4" else "rtol"): knob,
+               ("rtol" if solver == "tsit5" else "steps_per_period"): knob,
                "steps": int(res.num_steps), "run_s": run_s, **errors(res, bridge, ref)}
         rows.append(row)
         log(f"accuracy {solver} cutoff {cutoff} {knob:g}: {run_s * 1e3:6.1f} ms, peak "
@@ -425,33 +499,47 @@ def table(out) -> str:
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores (load average "
              f"{m['load_average_1min_at_start']:.1f} at start). Date {out['date']}. jax "
              f"{out['versions']['jax']}, diffrax {out['versions']['diffrax']}"
-             f"{' (--quick)' if out['quick'] else ''}. Fast settings: RK4 (jaxbridge's loop), "
-             f"{FAST['steps_per_period']:g} steps per period of the highest dynamic mode, modes "
-             f"up to {FAST['dynamic_cutoff']:g} Hz dynamic, {N_SAVE} saved times.", ""]
+             f"{' (--quick)' if out['quick'] else ''}. Fast settings: ETDRK4 (jaxbridge's "
+             f"loop with exponential steps), all 20 modes dynamic, "
+             f"{FAST['steps_per_period']:g} steps per period of the highest vehicle/TMD/passing "
+             f"frequency; RK4 row: {RK4_FAST['steps_per_period']:g} steps per period of the "
+             f"highest dynamic mode, modes up to {RK4_FAST['dynamic_cutoff']:g} Hz dynamic. "
+             f"{N_SAVE} saved times.", ""]
     names = list(out["bridges"])
     lines += ["| measure | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
 
     def row(label, fn):
         lines.append(f"| {label} | " + " | ".join(fn(out["bridges"][n]) for n in names) + " |")
 
-    row("passage length; dynamic modes; RK4 steps",
-        lambda b: f"{b['t_end_s']:.2f} s; {b['dynamic_modes']} of 20; {b['rk4_steps']}")
-    row("compile, fast passage", lambda b: f"{b['passage']['rk4']['compile_s']:.1f} s")
-    row("one passage, fast (RK4 loop)", lambda b: f"{b['passage']['rk4']['run_s'] * 1e3:.1f} ms")
-    row("one passage, diffrax RK4, same steps",
-        lambda b: f"{b['passage']['rk4-diffrax']['run_s'] * 1e3:.1f} ms")
-    row("one passage, diffrax Tsit5 rtol 1e-6 (same cutoff)",
+    def passage(label):
+        return lambda b: f"{b['passage'][label]['run_s'] * 1e3:.1f} ms"
+
+    row("passage length; step frequency; ETDRK4 steps",
+        lambda b: f"{b['t_end_s']:.2f} s; {b['step_frequency_hz']:.1f} Hz; {b['steps']}")
+    row("compile, fast passage", lambda b: f"{b['passage']['etdrk4']['compile_s']:.1f} s")
+    row("**one passage, fast (ETDRK4 loop, 20 modes)**", passage("etdrk4"))
+    row("RK4 loop: dynamic modes (<= 50 Hz); steps",
+        lambda b: f"{b['rk4_dynamic_modes']} of 20; {b['rk4_steps']}")
+    row("one passage, RK4 loop", passage("rk4"))
+    row("one passage, diffrax RK4, same steps", passage("rk4-diffrax"))
+    row("one passage, diffrax Tsit5 rtol 1e-6 (modes <= 50 Hz)",
         lambda b: f"{b['passage']['tsit5']['run_s'] * 1e3:.1f} ms "
                   f"({b['passage']['tsit5']['steps']} steps)")
-    row("SciPy solve_ivp RK45 rtol 1e-6, same model",
+    row("SciPy solve_ivp RK45 rtol 1e-6, same model (20 modes)",
         lambda b: f"{b['numpy_scipy']['scipy_rk45']['run_s']:.2f} s")
-    row("NumPy RK4 loop, same steps",
-        lambda b: f"{b['numpy_scipy']['numpy_rk4']['run_s']:.2f} s")
-    row("**scipy_ratio_passage** (SciPy RK45 / fast)", lambda b: f"{b['scipy_ratio_passage']:.0f}")
-    row("SciPy RK45 / jaxbridge Tsit5", lambda b: f"{b['scipy_ratio_passage_over_tsit5']:.0f}")
-    row("NumPy RK4 / jaxbridge RK4", lambda b: f"{b['numpy_rk4_ratio_passage']:.0f}")
-    row("NumPy RK4 vs jaxbridge RK4 (same equations), max difference",
-        lambda b: f"{b['numpy_scipy']['max_difference_numpy_rk4_vs_jaxbridge_rk4']:.1e}")
+    row("SciPy solve_ivp RK45 rtol 1e-6, modes <= 50 Hz",
+        lambda b: f"{b['numpy_scipy']['scipy_rk45_to_50hz']['run_s']:.2f} s")
+    row("NumPy ETDRK4 / RK4 loops, jaxbridge's steps",
+        lambda b: f"{b['numpy_scipy']['numpy_etdrk4']['run_s']:.2f} / "
+                  f"{b['numpy_scipy']['numpy_rk4']['run_s']:.2f} s")
+    row("**scipy_ratio_passage** (SciPy RK45 20 modes / fast)",
+        lambda b: f"{b['scipy_ratio_passage']:.0f}")
+    row("SciPy RK45 modes <= 50 Hz / fast", lambda b: f"{b['scipy_to_50hz_ratio_passage']:.0f}")
+    row("NumPy ETDRK4 / jaxbridge ETDRK4; NumPy RK4 / jaxbridge RK4",
+        lambda b: f"{b['numpy_etdrk4_ratio_passage']:.0f}; {b['numpy_rk4_ratio_passage']:.0f}")
+    row("NumPy vs jaxbridge (same equations, same steps), max difference: ETDRK4 / RK4",
+        lambda b: f"{b['numpy_scipy']['max_difference_numpy_etdrk4_vs_jaxbridge_etdrk4']:.1e} / "
+                  f"{b['numpy_scipy']['max_difference_numpy_rk4_vs_jaxbridge_rk4']:.1e}")
     def rate(sweep):
         if "error" in sweep:
             return sweep["error"]
@@ -472,9 +560,11 @@ def table(out) -> str:
         lambda b: f"{b['gradient']['forward']['compile_s']:.1f} / "
                   f"{b['gradient']['reverse']['compile_s']:.1f} / "
                   f"{b['gradient']['forward_mode']['compile_s']:.1f} s")
-    row("fast passage error: peak deflection / peak acceleration",
-        lambda b: f"{b['passage']['rk4']['errors']['peak_deflection']:.1e} / "
-                  f"{b['passage']['rk4']['errors']['peak_acceleration']:.1e}")
+    for label in ("etdrk4", "rk4"):
+        row(f"{label} passage error: peak deflection / peak acceleration / deflection history",
+            lambda b, label=label: " / ".join(
+                f"{b['passage'][label]['errors'][k]:.1e}"
+                for k in ("peak_deflection", "peak_acceleration", "deflection_history")))
     for name in names:
         b = out["bridges"][name]
         lines += ["", f"Accuracy against cost, {name} (reference: Tsit5 rtol 1e-10, all 20 modes "

@@ -486,8 +486,10 @@ def _total_mass(bridge) -> float:
 
 @dataclasses.dataclass(frozen=True)
 class SolverSpec:
-    """The `[solver]` table: `method` "tsit5" (adaptive; `rtol`, `atol`, `max_steps`) or "rk4"
-    (fixed steps; `n_steps`, or `steps_per_period` of the highest mode); `n_save` saved times;
+    """The `[solver]` table: `method` "tsit5" (adaptive; `rtol`, `atol`, `max_steps`), "rk4"
+    (fixed steps; `n_steps`, or `steps_per_period` of the highest mode) or "etdrk4" (fixed
+    exponential steps; `steps_per_period` of the vehicles' highest frequency, the TMDs' or the
+    load's passing rate); `n_save` saved times;
     the run ends at `t_end` [s] or `free_vibration` [s] after the last axle leaves the span."""
 
     method: str = "tsit5"
@@ -827,14 +829,15 @@ def _parse_tmd(data, path: str, bridge: BridgeSpec) -> TMDSpec:
 def _parse_solver(data, contact) -> SolverSpec:
     t = _Table(data, "solver", ("method", "n_save", "rtol", "atol", "max_steps", "n_steps",
                                 "steps_per_period", "t_end", "free_vibration"))
-    method = t.string("method", "tsit5", choices=("tsit5", "rk4"))
-    if method == "rk4":
+    method = t.string("method", "tsit5", choices=("tsit5", "rk4", "etdrk4"))
+    if method != "tsit5":
         t.forbid(("rtol", "atol", "max_steps"),
-                 "applies to method = \"tsit5\" only (rk4 takes fixed steps: n_steps or "
+                 f"applies to method = \"tsit5\" only ({method} takes fixed steps: n_steps or "
                  "steps_per_period)")
     else:
         t.forbid(("n_steps", "steps_per_period"),
-                 "applies to method = \"rk4\" only (tsit5 adapts its steps: rtol, atol)")
+                 "applies to the fixed-step methods \"rk4\" and \"etdrk4\" only (tsit5 adapts "
+                 "its steps: rtol, atol)")
     n_save = t.integer("n_save", 1001, low=2, high=100_001)
     rtol = t.number("rtol", 1e-7, low=1e-13, high=1e-1)
     atol = t.number("atol", 1e-10, low=1e-16, high=1e-2, unit="[m of modal coordinate]")
@@ -978,10 +981,10 @@ def build_model(scenario: Scenario) -> Model:
     if not t_end > 0:
         raise ScenarioError("solver.free_vibration", f"the run would end at t = {t_end:g} s "
                             "(the vehicles never reach the span): increase free_vibration")
-    if s.method == "rk4":
-        steps = _wrap("solver", settings.rk4_steps, bridge, t_end)
+    if s.method != "tsit5":
+        steps = _wrap("solver", settings.rk4_steps, system, t_end)
         if steps > 10_000_000:
-            raise ScenarioError("solver.steps_per_period", f"rk4 would take {steps} steps; "
+            raise ScenarioError("solver.steps_per_period", f"{s.method} would take {steps} steps; "
                                 "lower steps_per_period or n_modes, or give n_steps")
     return Model(bridge, placements, labels, vehicles, tmds, road, contact, settings,
                  float(t_exit), float(t_end))

@@ -26,9 +26,10 @@ sample is `HarmonicRoad.iso8608(road_class, key)`, added to the template `road` 
 **Time grid.** Each passage ends at $t_{end} = $ `t_end_factor` $\\times$ (time until the last
 contact leaves the span) $+$ `free_vibration`, and saves `settings.n_save` equally spaced times
 over $[0, t_{end}]$: every passage has the same shape, and results align by load position. With
-RK4 and `settings.n_steps=None` each passage takes `steps_per_period` steps per period of the
-highest mode over its own duration (as `simulate`); the vmapped loop runs to the largest count in
-a chunk.
+fixed steps and `settings.n_steps=None` each passage takes `steps_per_period` steps per period of
+`settings.step_frequency` (RK4: the highest dynamic mode; ETDRK4: the vehicles, TMDs and the
+passing rate at that passage's speed) over its own duration (as `simulate`); the vmapped loop
+runs to the largest count in a chunk.
 
 **One compilation.** The passage is solved by `solve_system` inside `jax.vmap` (over the chunk)
 inside `jax.shard_map` (over a 1-D `Mesh` of the local devices), inside one `eqx.filter_jit`.
@@ -90,7 +91,7 @@ from jax.sharding import PartitionSpec as P
 
 from . import _io
 from ._road import HarmonicRoad, SmoothRoad
-from ._solve import SolverSettings, build_system, solve_system, step_budget
+from ._solve import OWN_LOOPS, SolverSettings, build_system, solve_system, step_budget
 from ._system import CoupledSystem
 from ._tmd import TMD, TMDSet
 
@@ -374,7 +375,8 @@ def plan_sweep(template: CoupledSystem, *, speeds, settings: SolverSettings, roa
                          "for every passage")
     params = {"speed": speed, "start": start, "t_end": t_end, "key": keys[i_sample]}
     if settings.fixed_step:
-        n_steps = settings.rk4_steps(template.bridge, t_end)
+        n_steps = settings.rk4_steps(template, t_end, speed=np.max(speed, axis=1),
+                                     tmd_frequency=np.asarray(designs.frequency)[np.asarray(designs.mask)])
         budget = step_budget(settings.max_steps)
         if np.max(n_steps) >= budget:
             raise ValueError(
@@ -896,7 +898,7 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
     options = dict(road_options or {})
     if road_class is not None:
         HarmonicRoad.iso8608(road_class, jax.random.key(0), **options)  # checks the options
-    if settings.solver == "rk4":
+    if settings.solver in OWN_LOOPS:
         # A sweep is not differentiated: forward mode lets each passage take its own step count.
         settings = dataclasses.replace(settings, adjoint="forward")
     max_n_steps = (step_budget(int(np.max(plan.params["n_steps"]))) if settings.fixed_step

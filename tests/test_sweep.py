@@ -232,6 +232,28 @@ def test_rk4_step_counts_per_passage():
     assert got.tolist() == [settings.rk4_steps(beam(), t) for t in t_end]
 
 
+def test_etdrk4_sweep_takes_each_passage_s_own_steps():
+    """With ETDRK4 each passage's step count follows the step rule for its own speed,
+    duration and design (here the design's 50 Hz TMD sets it: 20 steps per period over each
+    passage), and the sweep's peaks equal `solve_system` with that count (rtol 1e-10)."""
+    settings = jb.SolverSettings("etdrk4", n_save=N_SAVE)
+    speeds = np.array([15.0, 60.0])
+    tmd_designs = [[jb.TMD(100.0, 50.0, 0.05, MID)]]
+    res = _sweep.sweep(beam(), [car()], speeds=speeds, tmd_designs=tmd_designs,
+                       settings=settings, free_vibration=0.5, progress=False)
+    steps = res.n_steps.ravel()
+    expected = np.ceil(20 * 50.0 * res.t_end.ravel() / (N_SAVE - 1)) * (N_SAVE - 1)
+    np.testing.assert_array_equal(steps, expected)
+    for i, speed in enumerate(speeds):
+        system = jb.build_system(beam(), [car()], speed, tmd_designs[0])
+        t_end = float(res.t_end.ravel()[i])
+        assert steps[i] == settings.rk4_steps(system, t_end)
+        one = jb.solve_system(system, t_end, settings)
+        assert int(one.num_steps) == steps[i]
+        np.testing.assert_allclose(res.data["peak_deflection"].ravel()[i],
+                                   np.max(np.asarray(one.deflection(MID))), rtol=1e-10)
+
+
 def test_resume_after_interruption(base, tmp_path):
     """Interrupted after 2 of 6 chunks (a callback raising), the sweep resumes from disk: the
     2 finished chunks are loaded, not recomputed (not passed to the callback again, files
