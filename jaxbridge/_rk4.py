@@ -9,7 +9,9 @@ for many stage times in one vectorised batch instead of in three small evaluatio
 
 Layout: [0, t_end] is split into `n_save - 1` save intervals of `m` steps (every saved time is a
 step). An outer `lax.scan` runs over the intervals; each interval first evaluates the known
-motion at its `2 m_bound + 1` stage times t0 + j h / 2, then takes its steps:
+motion at its stage times t0 + j h / 2, j = 1..2 m_bound (j = 0 is carried from the previous
+interval's end, so each time is evaluated once and the saved times' known motion is returned
+for the post-processing), then takes its steps:
 
 - `reverse=True`: a `lax.scan` of static length `m_bound`, steps past `m` masked (so traced step
   counts below one bound share a compile). Reverse mode keeps every step's residuals (measured
@@ -34,7 +36,7 @@ from jax.flatten_util import ravel_pytree
 
 from ._exponential import etd_coefficients, modal_generators
 from ._state import State
-from ._system import CoupledSystem
+from ._system import CoupledSystem, KnownMotion
 
 
 def interval_bound(m: int) -> int:
@@ -49,13 +51,14 @@ def interval_bound(m: int) -> int:
 
 
 def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: int,
-              reverse: bool, exponential: bool = False) -> State:
+              reverse: bool, exponential: bool = False) -> tuple[State, KnownMotion]:
     """The states at the `n_save` times linspace(0, t_end, n_save), from `m` (traced, <=
-    `m_bound`) RK4 (or, `exponential`, ETDRK4) steps per save interval."""
+    `m_bound`) RK4 (or, `exponential`, ETDRK4) steps per save interval, and the known motion
+    at those times (evaluated on the way)."""
     n_intervals = n_save - 1
     m = jnp.asarray(m, float)
     h = t_end / (n_intervals * m)
-    half = jnp.arange(2 * m_bound + 1) * 0.5
+    half = jnp.arange(1, 2 * m_bound + 1) * 0.5
     tracks = system.mode_tracks()
     flat0, unravel = ravel_pytree(y0)
 
@@ -72,13 +75,19 @@ def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: 
             k4 = field(y + h * k3, k_end)
             return y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
 
-    def step_j(y, known, j):
-        at = lambda i: jax.tree.map(lambda a: a[i], known)  # noqa: E731
-        return step(y, at(2 * j), at(2 * j + 1), at(2 * j + 2))
+    def at(known, i):
+        return jax.tree.map(lambda a: a[i], known)
 
-    def interval(y, i):
+    def step_j(y, known, j):
+        return step(y, at(known, 2 * j), at(known, 2 * j + 1), at(known, 2 * j + 2))
+
+    def interval(carry, i):
+        # The interval's first stage time is the previous interval's last: carried, so each
+        # time is evaluated once, and the saved times' known motion comes out for free.
+        y, k_start = carry
         t0 = i * m * h
-        known = jax.vmap(lambda t: system.known_motion(t, tracks))(t0 + half * h)
+        ahead = jax.vmap(lambda t: system.known_motion(t, tracks))(t0 + half * h)
+        known = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), k_start, ahead)
         if reverse:
             def body(y, j):
                 return jnp.where(j < m, step_j(y, known, j), y), None
@@ -86,10 +95,13 @@ def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: 
             y, _ = jax.lax.scan(body, y, jnp.arange(m_bound))
         else:
             y = jax.lax.fori_loop(0, m.astype(int), lambda j, y: step_j(y, known, j), y)
-        return y, y
+        k_end = at(known, (2 * m).astype(int))
+        return (y, k_end), (y, k_end)
 
-    _, ys = jax.lax.scan(interval, flat0, jnp.arange(n_intervals, dtype=float))
-    return jax.vmap(unravel)(jnp.concatenate([flat0[None], ys]))
+    k0 = system.known_motion(0.0, tracks)
+    _, (ys, ks) = jax.lax.scan(interval, (flat0, k0), jnp.arange(n_intervals, dtype=float))
+    stack = lambda first, rest: jnp.concatenate([first[None], rest])  # noqa: E731
+    return jax.vmap(unravel)(stack(flat0, ys)), jax.tree.map(stack, k0, ks)
 
 
 def _etd_step(system: CoupledSystem, y0: State, h, unravel):

@@ -252,10 +252,11 @@ def solve_system(system: CoupledSystem, t_end, settings: SolverSettings, n_steps
 
 
 def _integrate(system, y0, ts, settings, n_steps, bound, throw):
-    """(states at ts, accepted steps, success) by the chosen solver."""
+    """(states at ts, accepted steps, success, known motion at ts or None) by the chosen
+    solver."""
     t_end = ts[-1]
     if settings.solver in OWN_LOOPS:
-        ys = solve_rk4(system, y0, t_end, settings.n_save, n_steps, bound,
+        ys, known = solve_rk4(system, y0, t_end, settings.n_save, n_steps, bound,
                        reverse=settings.adjoint == "checkpoint",
                        exponential=settings.solver == "etdrk4")
         success = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree.leaves(ys)]))
@@ -263,7 +264,7 @@ def _integrate(system, y0, ts, settings, n_steps, bound, throw):
             ys = eqx.error_if(ys, ~success, f"the {settings.solver} solution is not finite: "
                               "the step is too long (raise steps_per_period or n_steps, or "
                               "lower dynamic_modes)")
-        return ys, (n_steps * (settings.n_save - 1)).astype(int), success
+        return ys, (n_steps * (settings.n_save - 1)).astype(int), success, known
     adjoint = dfx.ForwardMode() if settings.adjoint == "forward" else (
         dfx.RecursiveCheckpointAdjoint())
     if settings.solver == "rk4-diffrax":
@@ -280,7 +281,7 @@ def _integrate(system, y0, ts, settings, n_steps, bound, throw):
         dfx.ODETerm(system.vector_field), solver, 0.0, t_end, dt0, y0, saveat=dfx.SaveAt(ts=ts),
         stepsize_controller=controller, max_steps=max_steps, adjoint=adjoint, throw=throw,
     )
-    return sol.ys, sol.stats["num_accepted_steps"], sol.result == dfx.RESULTS.successful
+    return sol.ys, sol.stats["num_accepted_steps"], sol.result == dfx.RESULTS.successful, None
 
 
 @eqx.filter_jit
@@ -295,11 +296,13 @@ def _solve_jit(system, t_end, settings, n_steps, bound, throw):
         system = eqx.tree_at(lambda s: s.bridge, system,
                              ModeSelection(system.bridge, tuple(range(n_dynamic))))
     ts = jnp.linspace(0.0, 1.0, settings.n_save) * t_end
-    ys, num_steps, success = _integrate(system, system.initial_state(), ts, settings, n_steps,
-                                        bound, throw)
-    # The known motion at the saved times, once, for the full set of modes.
-    tracks = full.mode_tracks()
-    known = jax.vmap(lambda t: full.known_motion(t, tracks))(ts)
+    ys, num_steps, success, known = _integrate(system, system.initial_state(), ts, settings,
+                                               n_steps, bound, throw)
+    # The known motion at the saved times, once, for the full set of modes (jaxbridge's loops
+    # return it when every mode is dynamic).
+    if known is None or n_dynamic < n_total:
+        tracks = full.mode_tracks()
+        known = jax.vmap(lambda t: full.known_motion(t, tracks))(ts)
     known_dynamic = known.first_modes(n_dynamic)
     q_ddot, z_ddot, u_ddot = jax.vmap(system.accelerations)(ts, ys, known_dynamic)
     kin = jax.vmap(system.contacts)(ts, ys, known_dynamic)

@@ -901,8 +901,12 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
     if settings.solver in OWN_LOOPS:
         # A sweep is not differentiated: forward mode lets each passage take its own step count.
         settings = dataclasses.replace(settings, adjoint="forward")
-    max_n_steps = (step_budget(int(np.max(plan.params["n_steps"]))) if settings.fixed_step
-                   else None)
+    most = int(np.max(plan.params["n_steps"])) if settings.fixed_step else 0
+    # jaxbridge's loops bound the steps per save interval (`interval_bound`, which already
+    # groups nearby counts): a power-of-two budget over the whole passage would double the
+    # bound, and the known motion evaluated ahead, at one or two steps per interval.
+    max_n_steps = (most if settings.solver in OWN_LOOPS else step_budget(most)
+                   if settings.fixed_step else None)
     spec = _Spec(settings=settings, road_class=road_class,
                  road_options=tuple(sorted(options.items())),
                  has_designs=tmd_designs is not None, histories=histories,
