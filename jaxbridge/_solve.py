@@ -304,8 +304,9 @@ def _solve_jit(system, t_end, settings, n_steps, bound, throw):
         tracks = full.mode_tracks()
         known = jax.vmap(lambda t: full.known_motion(t, tracks))(ts)
     known_dynamic = known.first_modes(n_dynamic)
-    q_ddot, z_ddot, u_ddot = jax.vmap(system.accelerations)(ts, ys, known_dynamic)
     kin = jax.vmap(system.contacts)(ts, ys, known_dynamic)
+    q_ddot, z_ddot, u_ddot = jax.vmap(
+        lambda t, y, k, c: system.accelerations(t, y, k, kin=c))(ts, ys, known_dynamic, kin)
     q_static = jax.vmap(full.static_modal_response)(ts, known)
     q, q_dot = ys.q, ys.q_dot
     if n_dynamic < n_total:

@@ -134,12 +134,13 @@ class CoupledSystem(eqx.Module):
                      u=state.u_dot, u_dot=u_ddot)
 
     def accelerations(self, t, state: State, known: KnownMotion | None = None,
-                      free_modes: bool = True):
+                      free_modes: bool = True, kin: ContactKinematics | None = None):
         """(q_ddot, z_ddot, u_ddot) from the equations of motion; with `free_modes=False` the
-        bridge's q_ddot leaves out the modes' own damping and stiffness terms."""
+        bridge's q_ddot leaves out the modes' own damping and stiffness terms; `kin` may hold
+        `contacts(t, state, known)` when already computed."""
         bridge, fleet, tmds = self.bridge, self.fleet, self.tmds
         known = self.known_motion(t) if known is None else known
-        kin = self.contacts(t, state, known)
+        kin = self.contacts(t, state, known) if kin is None else kin
         f_tmd = self.tmd_force(state, known.tmd_phi)
         modal_force = jnp.einsum("vam,va->m", kin.phi, kin.force) + known.tmd_phi.T @ f_tmd
         q_ddot = modal_force / bridge.modal_masses
