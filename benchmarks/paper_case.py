@@ -342,7 +342,25 @@ def bench_bridge(name, quick, repeats):
 
     out["gradient"] = bench_gradient(name, repeats, log)
     out["accuracy"] = bench_accuracy(system, bridge, t_end, ref, quick, log)
+    out["speeds"] = bench_speeds(name, log)
     return out
+
+
+def bench_speeds(name, log):
+    """The fast settings' errors at the ends of the sweep's speed range, against the reference
+    at that speed (the uniform step meets the faulting ramp, 0.1 m, in 0.1 m / v)."""
+    rows = []
+    for speed in SPEED_RANGE:
+        bridge, system, t_end = paper_system(name, speed=speed)
+        ref = measures(jb.solve_system(system, t_end, jb.SolverSettings(**REFERENCE)), bridge)
+        fast = jb.SolverSettings(**FAST)
+        for n_steps in (fast.rk4_steps(system, t_end), 2 * fast.rk4_steps(system, t_end)):
+            res = jb.solve_system(system, t_end, fast, n_steps=n_steps)
+            rows.append({"speed_m_s": speed, "t_end_s": t_end, "steps": n_steps,
+                         **errors(res, bridge, ref)})
+            log(f"speed {speed:g} m/s, {n_steps} steps: peak {rows[-1]['peak_deflection']:.1e}, "
+                f"acc {rows[-1]['peak_acceleration']:.1e}")
+    return rows
 
 
 def bench_gradient(name, repeats, log):
@@ -454,7 +472,7 @@ def main():
     args = parser.parse_args()
     repeats = args.repeats or (3 if args.quick else 10)
     if args.worker_sweep:
-        print(json.dumps(bench_sweep(args.worker_sweep, args.n_speeds, 1 if args.quick else 2)))
+        print(json.dumps(bench_sweep(args.worker_sweep, args.n_speeds, 2 if args.quick else 3)))
         return
     out = {"machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M"),
            "versions": versions(), "quick": args.quick, "speed_m_s": SPEED, "n_save": N_SAVE,
@@ -581,6 +599,16 @@ def table(out) -> str:
                          f"{r['steps']} | {r['run_s'] * 1e3:.1f} ms | "
                          f"{r['peak_deflection']:.1e} | {r['peak_acceleration']:.1e} | "
                          f"{r['deflection_history']:.1e} |")
+    lines += ["", "The fast settings at the ends of the sweep's speed range (ETDRK4's step "
+              "rule, and twice its steps), against the reference at that speed. Errors "
+              "relative.", "",
+              "| bridge | speed | passage | steps | peak deflection | peak acceleration | "
+              "deflection history |", "|---|---|---|---|---|---|---|"]
+    for name in names:
+        for r in out["bridges"][name]["speeds"]:
+            lines.append(f"| {name} | {r['speed_m_s']:g} m/s | {r['t_end_s']:.2f} s | "
+                         f"{r['steps']} | {r['peak_deflection']:.1e} | "
+                         f"{r['peak_acceleration']:.1e} | {r['deflection_history']:.1e} |")
     lines += ["", f"Whole run: {out['total_s']:.0f} s."]
     return "\n".join(lines)
 

@@ -10,8 +10,8 @@ for many stage times in one vectorised batch instead of in three small evaluatio
 Layout: [0, t_end] is split into `n_save - 1` save intervals of `m` steps (every saved time is a
 step). An outer `lax.scan` runs over the intervals; each interval first evaluates the known
 motion at its stage times t0 + j h / 2, j = 1..2 m_bound (j = 0 is carried from the previous
-interval's end, so each time is evaluated once and the saved times' known motion is returned
-for the post-processing), then takes its steps:
+interval's end, so each time is evaluated once), then takes its steps, then observes what the
+post-processing needs at the saved time it reached:
 
 - `reverse=True`: a `lax.scan` of static length `m_bound`, steps past `m` masked (so traced step
   counts below one bound share a compile). Reverse mode keeps every step's residuals (measured
@@ -36,7 +36,7 @@ from jax.flatten_util import ravel_pytree
 
 from ._exponential import etd_coefficients, modal_generators
 from ._state import State
-from ._system import CoupledSystem, KnownMotion
+from ._system import CoupledSystem
 
 
 def interval_bound(m: int) -> int:
@@ -51,10 +51,14 @@ def interval_bound(m: int) -> int:
 
 
 def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: int,
-              reverse: bool, exponential: bool = False) -> tuple[State, KnownMotion]:
+              reverse: bool, exponential: bool = False, observe=None):
     """The states at the `n_save` times linspace(0, t_end, n_save), from `m` (traced, <=
-    `m_bound`) RK4 (or, `exponential`, ETDRK4) steps per save interval, and the known motion
-    at those times (evaluated on the way)."""
+    `m_bound`) RK4 (or, `exponential`, ETDRK4) steps per save interval, and
+    `observe(t, state, known_motion)` at those times (stacked; None without `observe`).
+
+    Why observe inside the loop: there the saved time's known motion is at hand and small;
+    stacked for every saved time (and, in a sweep, every passage of a chunk) the deck's mode
+    shapes at the wheels fill tens of MB, and reading them back cost more than the steps."""
     n_intervals = n_save - 1
     m = jnp.asarray(m, float)
     h = t_end / (n_intervals * m)
@@ -96,12 +100,16 @@ def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: 
         else:
             y = jax.lax.fori_loop(0, m.astype(int), lambda j, y: step_j(y, known, j), y)
         k_end = at(known, (2 * m).astype(int))
-        return (y, k_end), (y, k_end)
+        return (y, k_end), (y, look(t0 + m * h, y, k_end))
+
+    def look(t, y, known):
+        return None if observe is None else observe(t, unravel(y), known)
 
     k0 = system.known_motion(0.0, tracks)
-    _, (ys, ks) = jax.lax.scan(interval, (flat0, k0), jnp.arange(n_intervals, dtype=float))
+    _, (ys, seen) = jax.lax.scan(interval, (flat0, k0), jnp.arange(n_intervals, dtype=float))
     stack = lambda first, rest: jnp.concatenate([first[None], rest])  # noqa: E731
-    return jax.vmap(unravel)(stack(flat0, ys)), jax.tree.map(stack, k0, ks)
+    return (jax.vmap(unravel)(stack(flat0, ys)),
+            jax.tree.map(stack, look(0.0, flat0, k0), seen))
 
 
 def _etd_step(system: CoupledSystem, y0: State, h, unravel):

@@ -251,20 +251,20 @@ def solve_system(system: CoupledSystem, t_end, settings: SolverSettings, n_steps
     return _solve_jit(system, t_end, settings, n_steps, bound, throw)
 
 
-def _integrate(system, y0, ts, settings, n_steps, bound, throw):
-    """(states at ts, accepted steps, success, known motion at ts or None) by the chosen
-    solver."""
+def _integrate(system, y0, ts, settings, n_steps, bound, throw, observe=None):
+    """(states at ts, accepted steps, success, `observe(t, state, known motion)` at ts or
+    None) by the chosen solver (jaxbridge's loops observe on the way, diffrax does not)."""
     t_end = ts[-1]
     if settings.solver in OWN_LOOPS:
-        ys, known = solve_rk4(system, y0, t_end, settings.n_save, n_steps, bound,
-                       reverse=settings.adjoint == "checkpoint",
-                       exponential=settings.solver == "etdrk4")
+        ys, seen = solve_rk4(system, y0, t_end, settings.n_save, n_steps, bound,
+                             reverse=settings.adjoint == "checkpoint",
+                             exponential=settings.solver == "etdrk4", observe=observe)
         success = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree.leaves(ys)]))
         if throw:
             ys = eqx.error_if(ys, ~success, f"the {settings.solver} solution is not finite: "
                               "the step is too long (raise steps_per_period or n_steps, or "
                               "lower dynamic_modes)")
-        return ys, (n_steps * (settings.n_save - 1)).astype(int), success, known
+        return ys, (n_steps * (settings.n_save - 1)).astype(int), success, seen
     adjoint = dfx.ForwardMode() if settings.adjoint == "forward" else (
         dfx.RecursiveCheckpointAdjoint())
     if settings.solver == "rk4-diffrax":
@@ -296,29 +296,41 @@ def _solve_jit(system, t_end, settings, n_steps, bound, throw):
         system = eqx.tree_at(lambda s: s.bridge, system,
                              ModeSelection(system.bridge, tuple(range(n_dynamic))))
     ts = jnp.linspace(0.0, 1.0, settings.n_save) * t_end
-    ys, num_steps, success, known = _integrate(system, system.initial_state(), ts, settings,
-                                               n_steps, bound, throw)
-    # The known motion at the saved times, once, for the full set of modes (jaxbridge's loops
-    # return it when every mode is dynamic).
-    if known is None or n_dynamic < n_total:
+
+    def observe(t, y, known):
+        """What the Result needs beyond the state at a saved time; `known` is the full
+        system's known motion at t."""
+        known_dynamic = known.first_modes(n_dynamic)
+        kin = system.contacts(t, y, known_dynamic)
+        q_ddot, z_ddot, u_ddot = system.accelerations(t, y, known_dynamic, kin=kin)
+        out = dict(q=y.q, q_dot=y.q_dot, q_ddot=q_ddot, z_ddot=z_ddot, u_ddot=u_ddot,
+                   q_static=full.static_modal_response(t, known), x=kin.x, force=kin.force)
+        if n_dynamic < n_total:  # the quasi-static modes
+            pad = jnp.zeros(n_total - n_dynamic)
+            out["q"] = jnp.concatenate([y.q, full.residual_modal_response(
+                t, y, kin.force, n_dynamic, known)])
+            out["q_dot"], out["q_ddot"] = (jnp.concatenate([a, pad])
+                                           for a in (y.q_dot, q_ddot))
+        return out
+
+    # jaxbridge's loops observe at the saved times on the way, where the known motion is at
+    # hand; they only know the dynamic modes, so with quasi-static modes (and with diffrax)
+    # the full known motion is evaluated at the saved times afterwards.
+    in_loop = settings.solver in OWN_LOOPS and n_dynamic == n_total
+    ys, num_steps, success, seen = _integrate(system, system.initial_state(), ts, settings,
+                                              n_steps, bound, throw,
+                                              observe if in_loop else None)
+    if not in_loop:
         tracks = full.mode_tracks()
         known = jax.vmap(lambda t: full.known_motion(t, tracks))(ts)
-    known_dynamic = known.first_modes(n_dynamic)
-    kin = jax.vmap(system.contacts)(ts, ys, known_dynamic)
-    q_ddot, z_ddot, u_ddot = jax.vmap(
-        lambda t, y, k, c: system.accelerations(t, y, k, kin=c))(ts, ys, known_dynamic, kin)
-    q_static = jax.vmap(full.static_modal_response)(ts, known)
-    q, q_dot = ys.q, ys.q_dot
-    if n_dynamic < n_total:
-        q_residual = jax.vmap(lambda t, y, f, k: full.residual_modal_response(
-            t, y, f, n_dynamic, k))(ts, ys, kin.force, known)
-        pad = jnp.zeros((q.shape[0], n_total - n_dynamic))
-        q = jnp.concatenate([q, q_residual], axis=1)
-        q_dot, q_ddot = (jnp.concatenate([a, pad], axis=1) for a in (q_dot, q_ddot))
+        seen = jax.vmap(observe)(ts, ys, known)
+    q, q_dot, q_ddot, q_static = seen["q"], seen["q_dot"], seen["q_ddot"], seen["q_static"]
+    z_ddot, u_ddot = seen["z_ddot"], seen["u_ddot"]
+    contact_y = jnp.broadcast_to(system.fleet.contact_y(), seen["x"].shape)
     return Result(
         t=ts, q=q, q_dot=q_dot, q_ddot=q_ddot, q_static=q_static,
         z=ys.z, z_dot=ys.z_dot, z_ddot=z_ddot, u=ys.u, u_dot=ys.u_dot, u_ddot=u_ddot,
-        contact_x=kin.x, contact_y=kin.y, contact_force=kin.force,
+        contact_x=seen["x"], contact_y=contact_y, contact_force=seen["force"],
         contact_mask=system.fleet.contact_mask, num_steps=num_steps, success=success,
         bridge=full.bridge, tmds=system.tmds,
     )

@@ -154,6 +154,20 @@ def passage_bytes(system: CoupledSystem, settings: SolverSettings, n_points: int
     return int(8 * (2 * (t * per_time + kept) + 64 * (2 * m + 2 * v * d + 2 * k)))
 
 
+def cpu_chunk_cap(system: CoupledSystem, cache_bytes: int = 1 << 20) -> int:
+    """Passages per device in a CPU chunk: the largest power of two, 8 to 64, whose step
+    working sets (the known motion at three stage times, a dozen copies of the state) fit in
+    `cache_bytes`. Measured on the paper's case (20 modes, 12 wheels: 17 KB a passage, cap
+    32), two host devices ran 108 passages/s at 32 a device, 105 at 16, 91 at 64; a 5-mode beam
+    with one wheel (cap 64) was 10 % faster at 64 than at 32."""
+    m = system.bridge.n_modes
+    v, a = system.fleet.static_load.shape
+    state = 2 * (m + v * system.fleet.mass_inverse.shape[1] + system.tmds.n_tmds)
+    per_passage = 8 * (3 * v * a * (2 * m + 3) + 12 * state)
+    cap = max(1, cache_bytes // per_passage)
+    return int(min(64, max(8, 1 << int(math.floor(math.log2(cap))))))
+
+
 def chunk_size_for(memory_budget: int, bytes_per_passage: int, n_devices: int = 1,
                    n_passages: int | None = None) -> int:
     """Passages per chunk: as many as `memory_budget` [bytes] holds, rounded down to a multiple
@@ -848,9 +862,10 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
     - `points`: measuring points, x (P,) or (x, y) (P, 2) [m] (default mid-span).
     - `histories`: also keep deflection and acceleration histories at the points.
     - `memory_budget`: [bytes] for one chunk (default 512 MiB); or give `chunk_size`.
-    - `max_chunk_per_device`: a cap on passages per device in a chunk ("auto": 64 on CPU, where
-      larger vmapped batches are no faster per passage while short and long passages mixed in
-      one chunk waste steps; none on GPU/TPU, where large batches pay; None: no cap).
+    - `max_chunk_per_device`: a cap on passages per device in a chunk ("auto": on CPU
+      `cpu_chunk_cap`, 8 to 64, where larger vmapped batches are no faster per passage while
+      short and long passages mixed in one chunk waste steps; none on GPU/TPU, where large
+      batches pay; None: no cap).
     - `devices`: devices to shard each chunk over (default `jax.local_devices()`).
     - `directory`: where finished chunks are kept (resumable); None keeps them in memory.
     - `overwrite`: replace another sweep found in `directory`.
@@ -888,7 +903,8 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
     if process_count > 1 and directory is None:
         raise ValueError("a multi-process sweep needs a shared directory=...")
     if max_chunk_per_device == "auto":
-        max_chunk_per_device = 64 if mesh.devices.flat[0].platform == "cpu" else None
+        max_chunk_per_device = (cpu_chunk_cap(template) if mesh.devices.flat[0].platform == "cpu"
+                                else None)
     plan = plan_sweep(template, speeds=speeds_arr, settings=settings, road_class=road_class,
                       road_keys=road_keys, seed=seed, starts=starts, tmd_designs=tmd_designs,
                       max_tmds=max_tmds, t_end_factor=t_end_factor,

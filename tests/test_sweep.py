@@ -223,6 +223,19 @@ def test_chunk_padding_and_memory_budget_sizing(base):
     assert base.data["daf"].reshape(16, -1).shape[0] == 16
 
 
+def test_cpu_chunk_cap():
+    """The CPU cap on passages per device is a power of two from 8 to 64, from the step
+    working set: the small beam case gets 64, a tiny cache the floor 8, and more modes never a
+    larger cap."""
+    template = jb.build_system(beam(), [car()], 20.0)
+    assert _sweep.cpu_chunk_cap(template) == 64
+    assert _sweep.cpu_chunk_cap(template, cache_bytes=1) == 8
+    caps = [_sweep.cpu_chunk_cap(jb.build_system(
+        jb.SimplySupportedBeam(YY_SPAN, YY_EI, YY_MASS_PER_LENGTH, 0.02, n_modes=n), [car()] * 4,
+        20.0)) for n in (3, 30, 300)]
+    assert caps == sorted(caps, reverse=True) and caps[-1] < 64
+
+
 def test_rk4_step_counts_per_passage():
     """Without `n_steps`, each passage takes what `SolverSettings.rk4_steps` gives for its own
     duration (a multiple of the save intervals)."""
