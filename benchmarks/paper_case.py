@@ -2,7 +2,7 @@
 side at 20 m/s over the 0.0381 m faulting step, one TMD (1 % of the first modal mass, the
 paper's tuning) at mid-span, 20 deck modes.
 
-    python benchmarks/paper_case.py --quick   # < 4 min on 2 CPU cores
+    python benchmarks/paper_case.py --quick   # 8-12 min on 2 CPU cores
     python benchmarks/paper_case.py           # more rows in the accuracy table, more repeats
 
 Measures, per bridge: compile time; one passage with the fast settings (jaxbridge's
