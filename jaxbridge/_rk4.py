@@ -86,8 +86,8 @@ def solve_rk4(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_bound: 
         return step(y, at(known, 2 * j), at(known, 2 * j + 1), at(known, 2 * j + 2))
 
     def interval(carry, i):
-        # The interval's first stage time is the previous interval's last: carried, so each
-        # time is evaluated once, and the saved times' known motion comes out for free.
+        # The interval's first stage time is the previous interval's last (the saved time
+        # observed there): carried, so each time is evaluated once.
         y, k_start = carry
         t0 = i * m * h
         ahead = jax.vmap(lambda t: system.known_motion(t, tracks))(t0 + half * h)
