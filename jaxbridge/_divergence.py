@@ -98,6 +98,7 @@ def status_code(finite, max_steps_reached, solver_failed, ratio, limit):
 
 
 REFERENCE_POINTS = 257
+REFERENCE_BATCH = 16  # times evaluated together in `reference_energy`
 """Times at which the loads' reference energy is sampled over the crossing (and the road over
 the record): independent of `n_save`, fine enough for the static energy's smooth peak."""
 
@@ -120,10 +121,18 @@ def reference_energy(system, t_end, q0):
     t0 = jnp.clip(enter, 0.0, t_end)
     t1 = jnp.clip(leave, t0, t_end)
     ts = t0 + (t1 - t0) * jnp.linspace(0.0, 1.0, REFERENCE_POINTS)
-    y_c = fleet.contact_y().ravel()
-    q_static = jax.vmap(lambda t: bridge.static_modal_response(
-        fleet.contact_x(t).ravel(), y_c, load.ravel()))(ts)
-    static = 0.5 * jnp.max(jnp.sum(k * q_static**2, axis=1))
+    lines = system.mode_lines()
+    load = jnp.where(mask, load, 0.0)
+
+    def energy(t):
+        phi = jax.vmap(jax.vmap(lambda line, x: line.shapes_and_slopes(x)[0]))(
+            lines, fleet.contact_x(t))
+        q_static = jnp.einsum("vam,va->m", phi, load) / k
+        return 0.5 * jnp.sum(k * q_static**2)
+
+    # The mode shapes at every wheel and time at once fill (times, wheels, modes) times the
+    # chunk of a sweep (hundreds of MB for a deck): a few times at a time instead.
+    static = jnp.max(jax.lax.map(energy, ts, batch_size=REFERENCE_BATCH))
     y = fleet.contact_y()
     road = jax.vmap(lambda t: jax.vmap(jax.vmap(system.road.elevation_at))(
         fleet.contact_x(t), y))(jnp.linspace(0.0, 1.0, 2 * REFERENCE_POINTS - 1) * t_end)
