@@ -29,20 +29,32 @@ record is (n_intervals, m_bound) entries, those past `m` masked (in forward mode
 
 `exponential=True` takes Cox-Matthews ETDRK4 steps instead (`_exponential`): each bridge mode's
 free vibration exactly, the forces and the vehicles by the same four stages at the same times
-(for L = 0 the step is classical RK4). On the flat state a mode's 2x2 matrix acts as
-`d0 * y + d1 * y[swap]`, where `swap` exchanges each q_n with its q_dot_n: one fused
-elementwise operation per combination, as for RK4.
+(for L = 0 the step is classical RK4). A mode's 2x2 matrix acts on the pair (q, q_dot) as
+two elementwise combinations; the vehicles and TMDs get its L = 0 scalar. The state stays a
+`State` of separate arrays throughout: a flat vector would make every combination a
+concatenation, which XLA's CPU loops evaluate element by element.
 """
 
 import math
 
 import jax
 import jax.numpy as jnp
-from jax.flatten_util import ravel_pytree
 
 from ._exponential import etd_coefficients, modal_generators
 from ._state import State
 from ._system import CoupledSystem
+
+
+PHASES = {
+    "known_motion": "known_motion",
+    "steps": "steps",
+    "forcing": "forcing",
+    "observe": "observe",
+}
+"""The names of the loops' phases in the compiled program (`jax.named_scope`), by which a
+profile attributes its time (`benchmarks/sweep_throughput.py`): the known motion of each save
+interval, the steps (within them the vector field's evaluations, `forcing`; the rest is the
+steps' combinations), and what is observed at the saved times."""
 
 
 def interval_bound(m: int) -> int:
@@ -72,40 +84,42 @@ def solve_fixed_step(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_
     h = t_end / (n_intervals * m)
     half = jnp.arange(1, 2 * m_bound + 1) * 0.5
     lines = system.mode_lines()
-    flat0, unravel = ravel_pytree(y0)
 
     if exponential:
-        step = _etd_step(system, y0, h, unravel)
+        step = _etd_step(system, h)
     else:
-        def field(y, known):  # on the flat state vector: one array op per RK4 combination
-            return ravel_pytree(system.vector_field(None, unravel(y), known))[0]
+        def field(y, known):
+            with jax.named_scope(PHASES["forcing"]):
+                return system.vector_field(None, y, known)
 
         def step(y, k_start, k_mid, k_end):
             k1 = field(y, k_start)
-            k2 = field(y + (h / 2) * k1, k_mid)
-            k3 = field(y + (h / 2) * k2, k_mid)
-            k4 = field(y + h * k3, k_end)
+            k2 = field(_axpy(h / 2, k1, y), k_mid)
+            k3 = field(_axpy(h / 2, k2, y), k_mid)
+            k4 = field(_axpy(h, k3, y), k_end)
             # k1's q_dot part is q_ddot at the step's start: the fine record, for free.
-            record = (unravel(y).q, unravel(k1).q_dot)
-            return y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4), record
+            increment = jax.tree.map(lambda a, b, c, d: a + 2 * b + 2 * c + d, k1, k2, k3, k4)
+            return _axpy(h / 6, increment, y), (y.q, k1.q_dot)
 
     def at(known, i):
         return jax.tree.map(lambda a: a[i], known)
 
     def step_j(y, known, j):
-        return step(y, at(known, 2 * j), at(known, 2 * j + 1), at(known, 2 * j + 2))
+        with jax.named_scope(PHASES["steps"]):
+            return step(y, at(known, 2 * j), at(known, 2 * j + 1), at(known, 2 * j + 2))
 
     def interval(carry, i):
         # The interval's first stage time is the previous interval's last (the saved time
         # observed there): carried, so each time is evaluated once.
         y, k_start = carry
         t0 = i * m * h
-        ahead = jax.vmap(lambda t: system.known_motion(t, lines))(t0 + half * h)
+        with jax.named_scope(PHASES["known_motion"]):
+            ahead = jax.vmap(lambda t: system.known_motion(t, lines))(t0 + half * h)
         known = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), k_start, ahead)
         if reverse:
             def body(y, j):
                 y_next, record = step_j(y, known, j)
-                return jnp.where(j < m, y_next, y), record
+                return jax.tree.map(lambda a, b: jnp.where(j < m, a, b), y_next, y), record
 
             y, records = jax.lax.scan(body, y, jnp.arange(m_bound))
         else:
@@ -122,67 +136,65 @@ def solve_fixed_step(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_
         return (y, k_end), (y, look(t0 + m * h, y, k_end), records)
 
     def look(t, y, known):
-        return None if observe is None else observe(t, unravel(y), known)
+        if observe is None:
+            return None
+        with jax.named_scope(PHASES["observe"]):
+            return observe(t, y, known)
 
     n_q = y0.q.shape[0]
     k0 = system.known_motion(0.0, lines)
-    _, (ys, seen, (q, q_ddot)) = jax.lax.scan(interval, (flat0, k0),
+    _, (ys, seen, (q, q_ddot)) = jax.lax.scan(interval, (y0, k0),
                                               jnp.arange(n_intervals, dtype=float))
     stack = lambda first, rest: jnp.concatenate([first[None], rest])  # noqa: E731
     j = jnp.arange(m_bound)
     t = ((jnp.arange(n_intervals)[:, None] * m + j) * h).ravel()
     mask = jnp.broadcast_to(j < m, (n_intervals, m_bound)).ravel()
     fine = (t, mask, q.reshape(-1, n_q), q_ddot.reshape(-1, n_q))
-    return (jax.vmap(unravel)(stack(flat0, ys)),
-            jax.tree.map(stack, look(0.0, flat0, k0), seen), fine)
+    return (jax.tree.map(stack, y0, ys),
+            jax.tree.map(stack, look(0.0, y0, k0), seen), fine)
 
 
-def _etd_step(system: CoupledSystem, y0: State, h, unravel):
-    """One Cox-Matthews ETDRK4 step on the flat state vector, (y, known motion at the step's
-    start, middle and end) -> (y after h, (q, q_ddot) at the step's start)."""
+def _axpy(a, x: State, y: State) -> State:
+    """y + a x, field by field."""
+    return jax.tree.map(lambda x_, y_: y_ + a * x_, x, y)
+
+
+def _etd_step(system: CoupledSystem, h):
+    """One Cox-Matthews ETDRK4 step, (state, known motion at the step's start, middle and end)
+    -> (state after h, (q, q_ddot) at the step's start)."""
     bridge = system.bridge
-    coefficients = etd_coefficients(
-        modal_generators(bridge.angular_frequencies, bridge.damping_ratios), h)
+    omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
+    # Per coefficient: the mode's 2x2 matrix C (modes, 2, 2) acting on (q_n, q_dot_n), and the
+    # scalar of L = 0 that the vehicles and TMDs get.
+    half, half_forcing, full, weight_1, weight_23, weight_4 = etd_coefficients(
+        modal_generators(omega, zeta), h)
 
-    def flat(q, q_dot, rest):
-        return ravel_pytree(State(q=q, q_dot=q_dot, z=jnp.full_like(y0.z, rest),
-                                  z_dot=jnp.full_like(y0.z_dot, rest),
-                                  u=jnp.full_like(y0.u, rest),
-                                  u_dot=jnp.full_like(y0.u_dot, rest)))[0]
+    def apply(c, y: State) -> State:
+        matrix, scalar = c
+        return State(q=matrix[:, 0, 0] * y.q + matrix[:, 0, 1] * y.q_dot,
+                     q_dot=matrix[:, 1, 0] * y.q + matrix[:, 1, 1] * y.q_dot,
+                     z=scalar * y.z, z_dot=scalar * y.z_dot, u=scalar * y.u,
+                     u_dot=scalar * y.u_dot)
 
-    # Row n of a mode's matrix C acts on (q_n, q_dot_n): q' = C00 q + C01 q_dot,
-    # q_dot' = C11 q_dot + C10 q; elsewhere C is the scalar of L = 0.
-    half, half_forcing, full, weight_1, weight_23, weight_4 = (
-        (flat(c[:, 0, 0], c[:, 1, 1], scalar), flat(c[:, 0, 1], c[:, 1, 0], 0.0))
-        for c, scalar in coefficients)
-    # Where each entry sits in the flat vector; swap exchanges q_n and q_dot_n.
-    where = unravel(jnp.arange(sum(a.size for a in jax.tree.leaves(y0)), dtype=float))
-    swap = ravel_pytree(State(q=where.q_dot, q_dot=where.q, z=where.z, z_dot=where.z_dot,
-                              u=where.u, u_dot=where.u_dot))[0].astype(int)
-
-    def apply(c, y):
-        return c[0] * y + c[1] * y[swap]
+    def add(*states: State) -> State:
+        return jax.tree.map(lambda *a: sum(a[1:], a[0]), *states)
 
     def forcing(y, known):
-        return ravel_pytree(system.forcing_field(None, unravel(y), known))[0]
-
-    omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
+        with jax.named_scope(PHASES["forcing"]):
+            return system.forcing_field(None, y, known)
 
     def step(y, k_start, k_mid, k_end):
         n1 = forcing(y, k_start)
         # n1 is the acceleration less each mode's own terms: add them back for the record.
-        state = unravel(y)
-        q_ddot = (unravel(n1).q_dot - 2 * zeta * omega * state.q_dot - omega**2 * state.q)
-        record = (state.q, q_ddot)
+        q_ddot = n1.q_dot - 2 * zeta * omega * y.q_dot - omega**2 * y.q
         y_half = apply(half, y)
-        a = y_half + apply(half_forcing, n1)
+        a = add(y_half, apply(half_forcing, n1))
         n2 = forcing(a, k_mid)
-        b = y_half + apply(half_forcing, n2)
+        b = add(y_half, apply(half_forcing, n2))
         n3 = forcing(b, k_mid)
-        c = apply(half, a) + apply(half_forcing, 2 * n3 - n1)
+        c = add(apply(half, a), apply(half_forcing, jax.tree.map(lambda p, r: 2 * p - r, n3, n1)))
         n4 = forcing(c, k_end)
-        return (apply(full, y) + apply(weight_1, n1) + apply(weight_23, n2 + n3)
-                + apply(weight_4, n4)), record
+        return (add(apply(full, y), apply(weight_1, n1), apply(weight_23, add(n2, n3)),
+                    apply(weight_4, n4)), (y.q, q_ddot))
 
     return step
-
