@@ -108,8 +108,12 @@ class CoupledSystem(eqx.Module):
         speed = known.speed[:, None]
         w = known.phi @ state.q
         w_dot = known.phi @ state.q_dot + speed * (known.dphi_dx @ state.q)
-        top = jnp.einsum("vad,vd->va", fleet.contact_map, state.z)
-        top_dot = jnp.einsum("vad,vd->va", fleet.contact_map, state.z_dot)
+        # Both rows at once, through the block-diagonal map of every vehicle: one product whose
+        # batch (vmapped passages) is a matrix dimension, with no transposed copies.
+        n_v, n_a = fleet.contact_mask.shape
+        tops = jnp.stack([state.z.reshape(-1), state.z_dot.reshape(-1)]) @ _block_diagonal(
+            fleet.contact_map).T
+        top, top_dot = tops.reshape(2, n_v, n_a)
         delta = top - w + known.road
         delta_dot = top_dot - w_dot + known.road_rate
         force = known.load + fleet.tyre_stiffness * delta + fleet.tyre_damping * delta_dot
@@ -146,18 +150,26 @@ class CoupledSystem(eqx.Module):
         known = self.known_motion(t) if known is None else known
         kin = self.contacts(t, state, known) if kin is None else kin
         f_tmd = self.tmd_force(state, known.tmd_phi)
-        modal_force = jnp.einsum("vam,va->m", kin.phi, kin.force) + known.tmd_phi.T @ f_tmd
+        # The forces on the left: contracting the mode shapes' leading axes needs no
+        # transposed copy of them (vmapped over a sweep's passages, XLA's CPU backend would make
+        # one at every stage for the other order).
+        n_modes = kin.phi.shape[-1]
+        modal_force = (kin.force.reshape(-1) @ kin.phi.reshape(-1, n_modes)
+                       + f_tmd @ known.tmd_phi)
         q_ddot = modal_force / bridge.modal_masses
         if free_modes:
             omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
             q_ddot = q_ddot - 2 * zeta * omega * state.q_dot - omega**2 * state.q
         vehicle_load = jnp.where(fleet.contact_mask, known.load - kin.force, 0.0)
-        generalised = (
-            -jnp.einsum("vde,ve->vd", fleet.stiffness, state.z)
-            - jnp.einsum("vde,ve->vd", fleet.damping, state.z_dot)
-            + jnp.einsum("vad,va->vd", fleet.contact_map, vehicle_load)
-        )
-        z_ddot = jnp.einsum("vde,ve->vd", fleet.mass_inverse, generalised)
+        # M^-1 (-K z - C z_dot + B^T (P - F)) for all vehicles by block-diagonal products
+        # (what depends on the fleet only is the same at every step: XLA lifts it out of the
+        # loop).
+        operator = jnp.concatenate([-_block_diagonal(fleet.stiffness).T,
+                                    -_block_diagonal(fleet.damping).T,
+                                    _block_diagonal(fleet.contact_map)])
+        generalised = jnp.concatenate([state.z.reshape(-1), state.z_dot.reshape(-1),
+                                       vehicle_load.reshape(-1)]) @ operator
+        z_ddot = (generalised @ _block_diagonal(fleet.mass_inverse).T).reshape(state.z.shape)
         u_ddot = jnp.where(tmds.mask, -f_tmd / tmds.mass, 0.0)
         return q_ddot, z_ddot, u_ddot
 
@@ -230,6 +242,13 @@ class CoupledSystem(eqx.Module):
                                  - fleet.start[:, None, None])
         t = jnp.where(fleet.contact_mask[..., None] & jnp.isfinite(t), t, -1.0)
         return jnp.sort(t.ravel())
+
+
+def _block_diagonal(a: Float[Array, "vehicles rows columns"]) -> Float[Array, "r c"]:
+    """The per-vehicle matrices `a` as one block-diagonal matrix (V rows, V columns)."""
+    n_v, n_r, n_c = a.shape
+    eye = jnp.eye(n_v, dtype=a.dtype)
+    return jnp.einsum("vrc,vw->vrwc", a, eye).reshape(n_v * n_r, n_v * n_c)
 
 
 def solve_spd(a: Float[Array, "n n"], b: Float[Array, " n"]) -> Float[Array, " n"]:
