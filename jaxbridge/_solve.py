@@ -443,7 +443,8 @@ def _solve_jit(system, t_end, settings, n_steps, bound):
     # hand; they only know the dynamic modes, so with quasi-static modes (and with diffrax)
     # the full known motion is evaluated at the saved times afterwards.
     in_loop = settings.solver in OWN_LOOPS and n_dynamic == n_total
-    y0 = system.initial_state()
+    with jax.named_scope("initial_state"):
+        y0 = system.initial_state()
     ys, num_steps, (out_of_steps, failed), seen, fine = _integrate(
         system, y0, ts, settings, n_steps, bound, observe if in_loop else None)
     if not in_loop:
@@ -474,8 +475,9 @@ def _solve_jit(system, t_end, settings, n_steps, bound):
     contact_y = jnp.broadcast_to(system.fleet.contact_y(), seen["x"].shape)
     finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree.leaves(
         (ys, q, q_dot, q_ddot, z_ddot, u_ddot, seen["force"], fine_q, fine_q_ddot))]))
-    ratio = _divergence.response_ratio(full, t_end, jnp.concatenate(
-        [y0.q, jnp.zeros(n_total - n_dynamic)]), fine_q[:, :n_dynamic], fine_mask)
+    with jax.named_scope("divergence_guard"):
+        ratio = _divergence.response_ratio(full, t_end, jnp.concatenate(
+            [y0.q, jnp.zeros(n_total - n_dynamic)]), fine_q[:, :n_dynamic], fine_mask)
     limit = _divergence.divergence_limit(full.bridge.damping_ratios[:n_dynamic])
     status = _divergence.status_code(finite, out_of_steps, failed, ratio, limit)
     return Result(

@@ -57,7 +57,8 @@ def _one_passage(template, sample: Sample, t_end, n_steps, points, spec: _Spec) 
     passage = solve_passage(template, sample, spec.settings, t_end=t_end, n_steps=n_steps,
                             max_n_steps=spec.max_n_steps, throw=False)
     result = passage.result
-    every = measures(result, passage.t_exit, points)
+    with jax.named_scope("measures"):
+        every = measures(result, passage.t_exit, points)
     success = every["success"]
     out = {k: every[k] for k in MEASURES if k not in DIAGNOSTICS}
     if spec.histories:
