@@ -44,7 +44,6 @@ from ._exponential import etd_coefficients, modal_generators
 from ._state import State
 from ._system import CoupledSystem
 
-
 PHASES = {
     "known_motion": "known_motion",
     "steps": "steps",

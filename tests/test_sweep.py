@@ -243,6 +243,23 @@ def test_cpu_chunk_cap():
     assert caps == sorted(caps, reverse=True) and caps[-1] < 64
 
 
+def test_accelerator_chunking_matches_the_cpu_path(base):
+    """What a sweep does differently on an accelerator (the chunk from the devices' free
+    memory, no CPU cap on passages per device) run here on the CPU: the same 16 passages in one
+    chunk instead of chunks of 3 agree with the CPU path to 1e-12 (the passages are independent
+    members of a batch, so the chunking must not change them)."""
+    gib = 2**30
+    stats = [{"bytes_limit": 16 * gib, "bytes_in_use": gib},
+             {"bytes_limit": 16 * gib, "bytes_in_use": 3 * gib}]
+    assert sweeps.device_memory_budget([None, None], stats=stats) == 2 * int(0.5 * 13 * gib)
+    assert sweeps.device_memory_budget(jax.devices()) is None  # CPU: no device memory
+    assert sweeps.device_memory_budget([None], stats=[None]) is None
+    budget = sweeps.device_memory_budget([None], stats=[{"bytes_limit": 80 * gib}])
+    res = run_sweep(chunk_size=None, memory_budget=budget, max_chunk_per_device=None)
+    assert res.n_computed == 1 and base.n_computed == 6
+    assert_results_equal(res, base, rtol=1e-12)
+
+
 def test_rk4_step_counts_per_passage():
     """Without `n_steps`, each passage takes what `SolverSettings.fixed_steps` gives for its own
     duration (a multiple of the save intervals)."""

@@ -51,7 +51,10 @@ last chunk is padded (repeating its last passage) to the same size, so it reuses
 compilation. Memory therefore stays bounded for any number of passages. Passages are solved
 longest first (by step count): a vmapped loop runs every member of a chunk to the longest
 one's step count, so similar passages share a chunk; on CPU a chunk holds at most
-`cpu_chunk_cap` (8 to 64) passages per device (larger batches are no faster there per passage).
+`cpu_chunk_cap` (8 to 64) passages per device (larger batches are no faster there per
+passage). On an accelerator the budget is half of the devices' free memory
+(`device_memory_budget`, from their `memory_stats()`) and there is no cap: a GPU's throughput
+grows with the batch.
 
 **Several devices.** The chunk is split over `jax.local_devices()` with a `NamedSharding` over a
 1-D mesh (`device_mesh`); each device runs its own vmapped loop (no communication). On CPU,
@@ -93,6 +96,7 @@ from ._plan import SweepPlan as SweepPlan
 from ._plan import chunk_size_for as chunk_size_for
 from ._plan import chunks_for_process as chunks_for_process
 from ._plan import cpu_chunk_cap as cpu_chunk_cap
+from ._plan import device_memory_budget as device_memory_budget
 from ._plan import device_mesh as device_mesh
 from ._plan import passage_bytes as passage_bytes
 from ._plan import plan_sweep as plan_sweep

@@ -83,6 +83,25 @@ def cpu_chunk_cap(system: CoupledSystem, cache_bytes: int = 1 << 20) -> int:
     return int(min(64, max(8, 1 << int(math.floor(math.log2(cap))))))
 
 
+DEVICE_MEMORY_FRACTION = 0.5
+"""The share of an accelerator's free memory a sweep's chunk may fill by default (the rest is
+XLA's workspace and the compiled program)."""
+
+
+def device_memory_budget(devices, fraction=DEVICE_MEMORY_FRACTION, stats=None) -> int | None:
+    """[bytes] a chunk's memory budget from the devices' free memory: `fraction` of the least
+    free memory of any device (its `memory_stats()`: `bytes_limit - bytes_in_use`), times the
+    number of devices (a chunk is split evenly over them). None when a device reports no memory
+    (CPU devices: the host's memory is shared, and `DEFAULT_MEMORY_BUDGET` applies). `stats`
+    may give the devices' memory statistics instead of asking them."""
+    devices = list(devices)
+    stats = [d.memory_stats() for d in devices] if stats is None else list(stats)
+    if not stats or any(not s or "bytes_limit" not in s for s in stats):
+        return None
+    free = min(int(s["bytes_limit"]) - int(s.get("bytes_in_use", 0)) for s in stats)
+    return max(int(fraction * free), 1) * len(stats)
+
+
 def chunk_size_for(memory_budget, bytes_per_passage: int, n_devices: int = 1,
                    n_passages: int | None = None) -> int:
     """Passages per chunk: as many as `memory_budget` [bytes] holds, rounded down to a multiple

@@ -13,7 +13,13 @@ from .._progress import Progress
 from .._solve import SolverSettings, build_system
 from . import _store
 from ._chunk import chunk_spec, solve_chunk
-from ._plan import chunks_for_process, cpu_chunk_cap, device_mesh, plan_sweep
+from ._plan import (
+    chunks_for_process,
+    cpu_chunk_cap,
+    device_memory_budget,
+    device_mesh,
+    plan_sweep,
+)
 from ._result import SweepResult, assemble, result_dims
 
 
@@ -55,7 +61,8 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
     - `t_end_factor`, `free_vibration` [s]: t_end = factor x exit time + free vibration.
     - `points`: measuring points, x (P,) or (x, y) (P, 2) [m] (default mid-span).
     - `histories`: also keep deflection and acceleration histories at the points.
-    - `memory_budget`: [bytes] for one chunk (default 512 MiB); or give `chunk_size`.
+    - `memory_budget`: [bytes] for one chunk; or give `chunk_size`. Default: on accelerators
+      half of the devices' free memory (`device_memory_budget`), on CPU 512 MiB.
     - `max_chunk_per_device`: a cap on passages per device in a chunk ("auto": on CPU
       `cpu_chunk_cap`, 8 to 64, where larger vmapped batches are no faster per passage while
       short and long passages mixed in one chunk waste steps; none on GPU/TPU, where large
@@ -98,6 +105,8 @@ def sweep(bridge, vehicles, *, speeds, road_class: str | None = None, road_keys=
         process_count = jax.process_count()
     if process_count > 1 and directory is None:
         raise ValueError("a multi-process sweep needs a shared directory=...")
+    if memory_budget is None:
+        memory_budget = device_memory_budget(mesh.devices.flat)
     if max_chunk_per_device == "auto":
         max_chunk_per_device = (cpu_chunk_cap(template) if mesh.devices.flat[0].platform == "cpu"
                                 else None)
