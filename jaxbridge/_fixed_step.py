@@ -19,7 +19,8 @@ post-processing needs at the saved time it reached:
   a step) rather than recomputing the steps per save interval with `jax.checkpoint`, which
   costs more time than the memory saves (`docs/numerics.md`).
 - `reverse=False`: a `lax.fori_loop` with the traced count `m`, which takes exactly `m` steps
-  (under `vmap`, the largest `m` of the batch); forward mode only.
+  (under `vmap`, the largest `m` of the batch); forward mode only. Up to `EXACT_BOUND` steps
+  per interval forward mode takes the masked `lax.scan` as well (see `EXACT_BOUND`).
 
 Every step also records, at its start, the dynamic modes' coordinates q and accelerations
 q_ddot (the fine record of `Result`, from which peaks and RMS are taken independently of
@@ -56,12 +57,19 @@ interval, the steps (within them the vector field's evaluations, `forcing`; the 
 steps' combinations), and what is observed at the saved times."""
 
 
+EXACT_BOUND = 8
+"""Up to this many steps per save interval the bound is the count itself (`interval_bound`),
+so forward mode takes its masked steps in a loop of static length too: under `vmap` a loop to
+a traced count is a while loop over the batch, which tests every member and selects every
+state at every step, and one of length 1 (the sweeps of the paper's case) is no loop at all."""
+
+
 def interval_bound(m: int) -> int:
     """The static step bound for `m` steps per save interval: `m` itself up to 8, then the
     next number of the form a * 2**k with a in 4..8, so that the masked steps waste at most a
     quarter and nearby counts share one compilation."""
     m = max(1, int(m))
-    if m <= 8:
+    if m <= EXACT_BOUND:
         return m
     scale = 2 ** (math.floor(math.log2(m)) - 2)
     return math.ceil(m / scale) * scale
@@ -115,7 +123,7 @@ def solve_fixed_step(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_
         with jax.named_scope(PHASES["known_motion"]):
             ahead = jax.vmap(lambda t: system.known_motion(t, lines))(t0 + half * h)
         known = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), k_start, ahead)
-        if reverse:
+        if reverse or m_bound <= EXACT_BOUND:
             def body(y, j):
                 y_next, record = step_j(y, known, j)
                 return jax.tree.map(lambda a, b: jnp.where(j < m, a, b), y_next, y), record
