@@ -35,11 +35,12 @@ README = HERE / "README.md"
 # ---------------------------------------------------------------------------------------------
 
 
-def subprocess_json(script, argv, devices=1, timeout=600):
+def subprocess_json(script, argv, devices=1, timeout=600, xla_flags=""):
     """Runs `script` with `argv` in a fresh Python on `devices` host devices (the XLA flag must
-    be set before JAX starts) and returns the JSON object its last stdout line prints."""
+    be set before JAX starts), with `xla_flags` added, and returns the JSON object its last
+    stdout line prints."""
     env = dict(os.environ, JAX_PLATFORMS="cpu")
-    flags = env.get("XLA_FLAGS", "")
+    flags = f"{env.get('XLA_FLAGS', '')} {xla_flags}"
     env["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={devices}".strip()
     proc = subprocess.run([sys.executable, str(Path(script).resolve()), *argv], env=env,
                           capture_output=True, text=True, timeout=timeout)
