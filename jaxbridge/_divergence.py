@@ -97,8 +97,8 @@ def status_code(finite, max_steps_reached, solver_failed, ratio, limit):
                                          jnp.where(ratio > limit, DIVERGED, OK))))
 
 
-REFERENCE_POINTS = 257
-REFERENCE_BATCH = 16  # times evaluated together in `reference_energy`
+REFERENCE_POINTS = 129
+REFERENCE_BATCH = 32  # times evaluated together in `reference_energy`
 """Times at which the loads' reference energy is sampled over the crossing (and the road over
 the record): independent of `n_save`, fine enough for the static energy's smooth peak."""
 

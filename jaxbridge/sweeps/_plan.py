@@ -12,6 +12,7 @@ mesh each chunk is sharded over.
 import dataclasses
 import math
 
+import equinox as eqx
 import jax
 import numpy as np
 from jax.sharding import Mesh
@@ -263,11 +264,17 @@ def _starts(fleet, starts) -> np.ndarray:
 def _end_times(template: CoupledSystem, speed, start, t_end_factor, free_vibration):
     """(N,) end times [s] of the passages with per-slot speeds and starts (N, V): the passage
     layer's `passage_end`, vmapped."""
+    return np.asarray(_vmapped_end_times(template, speed, start, t_end_factor, free_vibration),
+                      float)
+
+
+@eqx.filter_jit
+def _vmapped_end_times(template, speed, start, t_end_factor, free_vibration):
+    # Compiled: op by op, each operation's first call compiles on its own (seconds in all).
     def end(sample):
         return passage_end(passage_system(template, sample), free_vibration, t_end_factor)[1]
 
-    t_end = jax.vmap(end)(Sample(speed=speed, start=start))
-    return np.asarray(t_end, float)
+    return jax.vmap(end)(Sample(speed=speed, start=start))
 
 
 def plan_sweep(template: CoupledSystem, *, speeds, settings: SolverSettings, road_class=None,
