@@ -150,12 +150,7 @@ class CoupledSystem(eqx.Module):
         known = self.known_motion(t) if known is None else known
         kin = self.contacts(t, state, known) if kin is None else kin
         f_tmd = self.tmd_force(state, known.tmd_phi)
-        # The forces on the left: contracting the mode shapes' leading axes needs no
-        # transposed copy of them (vmapped over a sweep's passages, XLA's CPU backend would make
-        # one at every stage for the other order).
-        n_modes = kin.phi.shape[-1]
-        modal_force = (kin.force.reshape(-1) @ kin.phi.reshape(-1, n_modes)
-                       + f_tmd @ known.tmd_phi)
+        modal_force = _contract_contacts(kin.force, kin.phi) + f_tmd @ known.tmd_phi
         q_ddot = modal_force / bridge.modal_masses
         if free_modes:
             omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
@@ -181,7 +176,7 @@ class CoupledSystem(eqx.Module):
         if known is None:
             x, y = self.fleet.contact_x(t), self.fleet.contact_y()
             return self.bridge.static_modal_response(x.ravel(), y.ravel(), load.ravel())
-        return jnp.einsum("vam,va->m", known.phi, load) / self.bridge.modal_stiffnesses
+        return _contract_contacts(load, known.phi) / self.bridge.modal_stiffnesses
 
     def residual_modal_response(self, t, state: State, contact_force, first: int,
                                 known: KnownMotion | None = None):
@@ -242,6 +237,14 @@ class CoupledSystem(eqx.Module):
                                  - fleet.start[:, None, None])
         t = jnp.where(fleet.contact_mask[..., None] & jnp.isfinite(t), t, -1.0)
         return jnp.sort(t.ravel())
+
+
+def _contract_contacts(values: Float[Array, "vehicles contacts"],
+                       phi: Float[Array, "vehicles contacts modes"]) -> Float[Array, " modes"]:
+    """sum over the contacts of values x mode shapes, the values on the left: contracting the
+    shapes' leading axes needs no transposed copy of them (vmapped over a sweep's passages,
+    XLA's CPU backend makes one at every call for the other order)."""
+    return values.reshape(-1) @ phi.reshape(-1, phi.shape[-1])
 
 
 def _block_diagonal(a: Float[Array, "vehicles rows columns"]) -> Float[Array, "r c"]:
