@@ -44,7 +44,8 @@ import jaxbridge as jb
 KEY = "sweep_throughput"
 BRIDGES = ("B2", "B5")
 LOOP_SPEEDS = 16
-ONE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+# One thread per device: no threads inside an operation, and a pool of one thread a device.
+ONE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads={devices}"
 # The loops' named scopes (`jax.named_scope` in jaxbridge's fixed-step loops and sweep chunk),
 # in the order a profile attributes an operation to the first that its name holds.
 PHASES = (("measures", "measures"), ("divergence_guard", "divergence guard"),
@@ -166,12 +167,18 @@ def machine_peaks(repeats=3):
     mm = jax.jit(lambda x: x @ x)
     jax.block_until_ready(mm(a))
     matmul = report.best_of(lambda: mm(a), repeats)
-    big = jnp.ones(32 * 2**20)  # 256 MiB of float64
-    copy = jax.jit(lambda x: x * 1.0000001)
-    jax.block_until_ready(copy(big))
-    t_copy = report.best_of(lambda: copy(big), repeats)
+    # NumPy into a buffer allocated once: a fresh XLA output would time its page faults too.
+    src, dst = np.ones(32 * 2**20), np.empty(32 * 2**20)  # 256 MiB of float64 each
+    np.multiply(src, 1.0, out=dst)
+    t_copy = min(_timed(lambda: np.multiply(src, 1.0, out=dst)) for _ in range(repeats))
     return {"matmul_gflop_s": 2 * n**3 / matmul / 1e9,
-            "copy_gb_s": 2 * big.nbytes / t_copy / 1e9}
+            "copy_gb_s": 2 * src.nbytes / t_copy / 1e9}
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 def profile_phases(name, n, directory):
@@ -250,7 +257,8 @@ def bench(name, args, log):
         for devices in (1, args.devices):
             row = report.subprocess_json(__file__, ["--worker", "sweep", "--bridge", name,
                                                     "--n-speeds", str(args.n_speeds)],
-                                         devices=devices, xla_flags=flags, timeout=900)
+                                         devices=devices, timeout=900,
+                                         xla_flags=flags.format(devices=devices))
             out[f"sweep_{label}_{devices}"] = row
             log(f"sweep {label} threads, {devices} device(s): {row['passages_per_s']:.0f} "
                 f"passages/s (compile {row['compile_s']:.1f} s)")
