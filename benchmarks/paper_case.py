@@ -356,8 +356,7 @@ def table(out) -> str:
     names = list(out["bridges"])
     lines += ["| measure | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
 
-    def row(label, fn):
-        lines.append(f"| {label} | " + " | ".join(fn(out["bridges"][n]) for n in names) + " |")
+    row = report.table_row(lines, out["bridges"], names)
 
     def passage(label):
         return lambda b: f"{b['passage'][label]['run_s'] * 1e3:.1f} ms"

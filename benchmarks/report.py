@@ -143,6 +143,15 @@ def first_and_best(fn, repeats: int) -> tuple[float, float]:
     return max(first - run, 0.0), run
 
 
+def table_row(lines: list, columns: dict, names) -> "callable":
+    """`row(label, fn)`: appends to `lines` the markdown row `| label | fn(columns[name]) |
+    ...` over `names` (a table with one column per bridge or case)."""
+    def row(label, fn):
+        lines.append(f"| {label} | " + " | ".join(fn(columns[k]) for k in names) + " |")
+
+    return row
+
+
 # ---------------------------------------------------------------------------------------------
 # Writing: one key of results.json, one section of README.md
 # ---------------------------------------------------------------------------------------------

@@ -132,11 +132,12 @@ def agreement(name, loop_values):
     return out
 
 
-def step_counts(system):
-    """(flops, bytes) of one ETDRK4 step of one passage, counted from the shapes: four
-    evaluations of the forcing, the exponential combinations, the known motion at two new stage
-    times and the observation at a saved time (one step per save interval here). Bytes: each
-    operation's operands read and results written once, in float64."""
+def step_counts(system, batch):
+    """(flops, bytes) of one ETDRK4 step of one passage in a chunk of `batch` passages a
+    device, counted from the shapes: four evaluations of the forcing, the exponential
+    combinations, the known motion at two new stage times and the observation at a saved time
+    (one step per save interval here). Bytes: each operation's operands read and results
+    written once, in float64; the fleet's operators, shared by the chunk, once per chunk."""
     m = system.bridge.n_modes
     v, a = system.fleet.static_load.shape
     d = system.fleet.mass_inverse.shape[1]
@@ -149,7 +150,7 @@ def step_counts(system):
                      + 2 * c * m            # the modal force
                      + 6 * k * m + 12 * c + 4 * m)
     forcing_bytes = 8 * (4 * c * m          # phi and dphi read twice
-                         + 2 * c * vd + (2 * vd + c) * vd + vd * vd  # the fleet's operators
+                         + (2 * c * vd + (2 * vd + c) * vd + vd * vd) / batch  # shared
                          + 3 * n_state + 8 * c)
     combine_flops = 10 * (6 * m + 2 * (vd + k))     # ten 2x2 applications and sums
     combine_bytes = 8 * 10 * 3 * n_state
@@ -203,15 +204,19 @@ def profile_phases(name, n, directory):
                                                   recursive=True))[-1]))
     events = events["traceEvents"] if isinstance(events, dict) else events
     phase_us = collections.Counter()
+    n_kernels = 0
     for e in events:
         if e.get("ph") != "X" or e["name"] not in names:
             continue
+        n_kernels += 1
         op = names[e["name"]]
         label = next((lab for scope, lab in PHASES if scope in op), "results after the loop")
         phase_us[label] += e.get("dur", 0)
     total = sum(phase_us.values())
+    steps = float(np.max(res.n_steps))  # a chunk runs to its longest passage
     return {"n_passages": n, "chunks": res.n_computed, "sweep_wall_s": wall,
-            "kernel_s": total / 1e6,
+            "kernel_s": total / 1e6, "kernels": n_kernels,
+            "kernels_per_step": n_kernels / (res.n_computed * steps),
             "phases_s": {k: v / 1e6 for k, v in phase_us.most_common()}}
 
 
@@ -262,8 +267,9 @@ def bench(name, args, log):
             out[f"sweep_{label}_{devices}"] = row
             log(f"sweep {label} threads, {devices} device(s): {row['passages_per_s']:.0f} "
                 f"passages/s (compile {row['compile_s']:.1f} s)")
-    flops, nbytes = step_counts(system)
-    out["step_flops"], out["step_bytes"] = flops, nbytes
+    batch = out["sweep_default_1"]["n_passages"] // out["sweep_default_1"]["chunks"]
+    flops, nbytes = step_counts(system, batch)
+    out["step_flops"], out["step_bytes"], out["chunk_per_device"] = flops, nbytes, batch
     with tempfile.TemporaryDirectory() as tmp:
         out["profile"] = report.subprocess_json(
             __file__, ["--worker", "profile", "--bridge", name, "--n-speeds", "64", "--dump",
@@ -315,8 +321,7 @@ def table(out) -> str:
              f"{peaks['matmul_gflop_s']:.0f} Gflop/s, copy {peaks['copy_gb_s']:.0f} GB/s.", "",
              "| measure | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
 
-    def row(label, fn):
-        lines.append(f"| {label} | " + " | ".join(fn(out["bridges"][k]) for k in names) + " |")
+    row = report.table_row(lines, out["bridges"], names)
 
     def rate(key):
         return lambda b: f"{b[key]['passages_per_s']:.0f}/s"
@@ -342,7 +347,7 @@ def table(out) -> str:
     row("sweep vs single passages: peak deflection / acceleration / DAF",
         lambda b: " / ".join(f"{b['agreement'][k]:.0e}" for k in
                              ("peak_deflection", "peak_acceleration", "daf")))
-    row("one step of one passage: flops; bytes (counted from the shapes)",
+    row("one step of one passage: flops; bytes (from the shapes; shared operators once a chunk)",
         lambda b: f"{b['step_flops'] / 1e3:.1f} k; {b['step_bytes'] / 1e3:.0f} kB")
 
     def achieved(b):
@@ -356,7 +361,7 @@ def table(out) -> str:
         intensity = b["step_flops"] / b["step_bytes"]
         return (f"{intensity:.2f} flop/byte: bound "
                 f"{min(peaks['matmul_gflop_s'], intensity * peaks['copy_gb_s']):.0f} Gflop/s")
-    row("arithmetic intensity; roofline bound (DRAM copy bandwidth)", bound)
+    row("arithmetic intensity; memory roofline (DRAM copy bandwidth x intensity)", bound)
     lines += ["", "Where a chunk's time goes (profile of a 64-speed sweep, one device: XLA "
               "thunk time by the loops' named scopes; the rest of the wall time is Python, "
               "planning and transfers):", "",
@@ -369,6 +374,10 @@ def table(out) -> str:
         row(lab, lambda b, share=share: f"{share(b):.0f} %")
     row("kernels / wall", lambda b: f"{b['profile']['kernel_s']:.2f} / "
                                     f"{b['profile']['sweep_wall_s']:.2f} s")
+    row("XLA kernels run per step of a chunk; mean time per kernel",
+        lambda b: f"{b['profile']['kernels_per_step']:.0f}; "
+                  f"{1e6 * b['profile']['kernel_s'] / b['profile']['kernels']:.1f} us"
+        if "kernels" in b["profile"] else "-")
     if any("gpu" in out["bridges"][k] for k in names):
         lines += ["", "Accelerator mode (`--gpu`):", ""]
         for k in names:
