@@ -237,8 +237,8 @@ def _highest_harmonic(fleet) -> float:
 @eqx.filter_jit
 def _wavenumbers(bridge: AbstractModalBridge, y) -> Float[Array, " modes"]:
     """[1/m] each mode's largest longitudinal wavenumber max |d phi/dx| / max |phi| along the
-    lines y (sampled at 401 points of the span). Compiled: op by op, the first call compiled
-    every operation on its own, seconds for a deck."""
+    lines y (sampled at 401 points of the span). Compiled: op by op, a first call compiles
+    every operation on its own (seconds for a deck)."""
     x = jnp.linspace(0.0, 1.0, 401) * bridge.span
     shapes, slopes = jax.vmap(jax.vmap(bridge.mode_shapes_and_slopes, (0, None)), (None, 0))(
         x, y)

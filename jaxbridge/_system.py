@@ -156,9 +156,9 @@ class CoupledSystem(eqx.Module):
             omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
             q_ddot = q_ddot - 2 * zeta * omega * state.q_dot - omega**2 * state.q
         vehicle_load = jnp.where(fleet.contact_mask, known.load - kin.force, 0.0)
-        # M^-1 (-K z - C z_dot + B^T (P - F)) for all vehicles by block-diagonal products
-        # (what depends on the fleet only is the same at every step: XLA lifts it out of the
-        # loop).
+        # M^-1 (-K z - C z_dot + B^T (P - F)) for all vehicles by block-diagonal products (the
+        # passages of a vmapped chunk on a matrix dimension; the block-diagonal matrices are
+        # small next to the products).
         operator = jnp.concatenate([-_block_diagonal(fleet.stiffness).T,
                                     -_block_diagonal(fleet.damping).T,
                                     _block_diagonal(fleet.contact_map)])
