@@ -30,10 +30,13 @@ SPEEDS_A, SPEEDS_B = "10:14:3", "12:16:3"
 # A CLI process that imports jaxbridge first, says so (a "ready" file), then waits for a flag
 # file before running the command: its refusal is timed from the flag, without the
 # interpreter's start-up and imports.
+# The imports a sweep command makes come before "ready" (jaxbridge's own are lazy), so that
+# the second run's refusal is timed from a loaded interpreter, as the test says.
 WAITING_CLI = """
 import sys, time
 from pathlib import Path
 from jaxbridge import cli
+import jaxbridge.cli._main, jaxbridge.scenario, jaxbridge.sweeps, jaxbridge._output_set
 Path(sys.argv[1]).touch()
 flag = Path(sys.argv[2])
 while not flag.exists():
