@@ -239,7 +239,7 @@ def gpu_mode(name, counts):
                      "chunk_size": int(np.ceil(n / res.n_computed))})
         print(f"{name}: {device.platform} sweep of {n}: {row['passages_per_s']:.0f} passages/s",
               flush=True)
-    cpu = run_sweep(name, counts[0]).data
+    cpu = run_sweep(name, counts[0], devices=jax.devices("cpu")).data
     acc = run_sweep(name, counts[0], devices=jax.devices(), max_chunk_per_device=None).data
     rows.append({"check_against_cpu_path": float(max(
         np.nanmax(np.abs(acc[k] - cpu[k]) / np.abs(cpu[k])) for k in

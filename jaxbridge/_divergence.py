@@ -33,6 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._checks import is_concrete
+from ._system import contract_contacts
 
 OK, NOT_FINITE, MAX_STEPS, SOLVER_FAILED, DIVERGED = 0, 1, 2, 3, 4
 REASONS = {
@@ -98,9 +99,9 @@ def status_code(finite, max_steps_reached, solver_failed, ratio, limit):
 
 
 REFERENCE_POINTS = 129
-REFERENCE_BATCH = 32  # times evaluated together in `reference_energy`
 """Times at which the loads' reference energy is sampled over the crossing (and the road over
 the record): independent of `n_save`, fine enough for the static energy's smooth peak."""
+REFERENCE_BATCH = 32  # times evaluated together in `reference_energy`
 
 
 def reference_energy(system, t_end, q0):
@@ -122,12 +123,9 @@ def reference_energy(system, t_end, q0):
     t1 = jnp.clip(leave, t0, t_end)
     ts = t0 + (t1 - t0) * jnp.linspace(0.0, 1.0, REFERENCE_POINTS)
     lines = system.mode_lines()
-    load = jnp.where(mask, load, 0.0)
 
-    def energy(t):
-        phi = jax.vmap(jax.vmap(lambda line, x: line.shapes_and_slopes(x)[0]))(
-            lines, fleet.contact_x(t))
-        q_static = jnp.einsum("vam,va->m", phi, load) / k
+    def energy(t):  # the static strain energy under the peak loads at time t
+        q_static = contract_contacts(load, system.known_motion(t, lines).phi) / k
         return 0.5 * jnp.sum(k * q_static**2)
 
     # The mode shapes at every wheel and time at once fill (times, wheels, modes) times the

@@ -45,12 +45,7 @@ from ._exponential import etd_coefficients, modal_generators
 from ._state import State
 from ._system import CoupledSystem
 
-PHASES = {
-    "known_motion": "known_motion",
-    "steps": "steps",
-    "forcing": "forcing",
-    "observe": "observe",
-}
+PHASES = ("known_motion", "steps", "forcing", "observe")
 """The names of the loops' phases in the compiled program (`jax.named_scope`), by which a
 profile attributes its time (`benchmarks/sweep_throughput.py`): the known motion of each save
 interval, the steps (within them the vector field's evaluations, `forcing`; the rest is the
@@ -96,7 +91,7 @@ def solve_fixed_step(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_
         step = _etd_step(system, h)
     else:
         def field(y, known):
-            with jax.named_scope(PHASES["forcing"]):
+            with jax.named_scope("forcing"):
                 return system.vector_field(None, y, known)
 
         def step(y, k_start, k_mid, k_end):
@@ -112,7 +107,7 @@ def solve_fixed_step(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_
         return jax.tree.map(lambda a: a[i], known)
 
     def step_j(y, known, j):
-        with jax.named_scope(PHASES["steps"]):
+        with jax.named_scope("steps"):
             return step(y, at(known, 2 * j), at(known, 2 * j + 1), at(known, 2 * j + 2))
 
     def interval(carry, i):
@@ -120,7 +115,7 @@ def solve_fixed_step(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_
         # observed there): carried, so each time is evaluated once.
         y, k_start = carry
         t0 = i * m * h
-        with jax.named_scope(PHASES["known_motion"]):
+        with jax.named_scope("known_motion"):
             ahead = jax.vmap(lambda t: system.known_motion(t, lines))(t0 + half * h)
         known = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), k_start, ahead)
         if reverse or m_bound <= EXACT_BOUND:
@@ -145,7 +140,7 @@ def solve_fixed_step(system: CoupledSystem, y0: State, t_end, n_save: int, m, m_
     def look(t, y, known):
         if observe is None:
             return None
-        with jax.named_scope(PHASES["observe"]):
+        with jax.named_scope("observe"):
             return observe(t, y, known)
 
     n_q = y0.q.shape[0]
@@ -187,7 +182,7 @@ def _etd_step(system: CoupledSystem, h):
         return jax.tree.map(lambda *a: sum(a[1:], a[0]), *states)
 
     def forcing(y, known):
-        with jax.named_scope(PHASES["forcing"]):
+        with jax.named_scope("forcing"):
             return system.forcing_field(None, y, known)
 
     def step(y, k_start, k_mid, k_end):

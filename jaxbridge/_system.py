@@ -150,7 +150,7 @@ class CoupledSystem(eqx.Module):
         known = self.known_motion(t) if known is None else known
         kin = self.contacts(t, state, known) if kin is None else kin
         f_tmd = self.tmd_force(state, known.tmd_phi)
-        modal_force = _contract_contacts(kin.force, kin.phi) + f_tmd @ known.tmd_phi
+        modal_force = contract_contacts(kin.force, kin.phi) + f_tmd @ known.tmd_phi
         q_ddot = modal_force / bridge.modal_masses
         if free_modes:
             omega, zeta = bridge.angular_frequencies, bridge.damping_ratios
@@ -176,7 +176,7 @@ class CoupledSystem(eqx.Module):
         if known is None:
             x, y = self.fleet.contact_x(t), self.fleet.contact_y()
             return self.bridge.static_modal_response(x.ravel(), y.ravel(), load.ravel())
-        return _contract_contacts(load, known.phi) / self.bridge.modal_stiffnesses
+        return contract_contacts(load, known.phi) / self.bridge.modal_stiffnesses
 
     def residual_modal_response(self, t, state: State, contact_force, first: int,
                                 known: KnownMotion | None = None):
@@ -239,7 +239,7 @@ class CoupledSystem(eqx.Module):
         return jnp.sort(t.ravel())
 
 
-def _contract_contacts(values: Float[Array, "vehicles contacts"],
+def contract_contacts(values: Float[Array, "vehicles contacts"],
                        phi: Float[Array, "vehicles contacts modes"]) -> Float[Array, " modes"]:
     """sum over the contacts of values x mode shapes, the values on the left: contracting the
     shapes' leading axes needs no transposed copy of them (vmapped over a sweep's passages,

@@ -29,9 +29,7 @@ SPEEDS_A, SPEEDS_B = "10:14:3", "12:16:3"
 
 # A CLI process that imports jaxbridge first, says so (a "ready" file), then waits for a flag
 # file before running the command: its refusal is timed from the flag, without the
-# interpreter's start-up and imports.
-# The imports a sweep command makes come before "ready" (jaxbridge's own are lazy), so that
-# the second run's refusal is timed from a loaded interpreter, as the test says.
+# interpreter's start-up and imports (the sweep command's too: jaxbridge's own are lazy).
 WAITING_CLI = """
 import sys, time
 from pathlib import Path

@@ -14,6 +14,7 @@ import math
 
 import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh
 
@@ -264,8 +265,9 @@ def _starts(fleet, starts) -> np.ndarray:
 def _end_times(template: CoupledSystem, speed, start, t_end_factor, free_vibration):
     """(N,) end times [s] of the passages with per-slot speeds and starts (N, V): the passage
     layer's `passage_end`, vmapped."""
-    return np.asarray(_vmapped_end_times(template, speed, start, t_end_factor, free_vibration),
-                      float)
+    # The factors as arrays: traced, so that new values do not recompile.
+    return np.asarray(_vmapped_end_times(template, speed, start, jnp.asarray(t_end_factor, float),
+                                         jnp.asarray(free_vibration, float)), float)
 
 
 @eqx.filter_jit
